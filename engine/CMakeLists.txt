@@ -1,0 +1,5 @@
+# The engine: mesh + topology, hybrid subdivision, patches, file formats. No networking.
+file(GLOB_RECURSE SUBFLOW_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(subflow_engine STATIC ${SUBFLOW_ENGINE_SOURCES})
+target_include_directories(subflow_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(subflow_engine PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

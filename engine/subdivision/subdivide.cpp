@@ -1,0 +1,128 @@
+#include "engine/subdivision/subdivide.h"
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+namespace subflow {
+namespace {
+
+using Triplet = Eigen::Triplet<double>;
+
+/// The linear split (§2.1) as a matrix: child vertex positions before averaging.
+SparseMatrix split_matrix(const Topology& p, int num_child) {
+  const int V = p.num_vertices(), E = p.num_edges();
+  std::vector<Triplet> t;
+  t.reserve(V + 2 * E + 4 * p.num_quads());
+  for (int v = 0; v < V; ++v) t.emplace_back(v, v, 1.0);
+  for (int e = 0; e < E; ++e) {
+    auto [a, b] = p.edge_vertices(e);
+    t.emplace_back(V + e, a, 0.5);
+    t.emplace_back(V + e, b, 0.5);
+  }
+  for (int f = 0; f < p.num_faces(); ++f) {
+    const int q = p.quad_index(f);
+    if (q < 0) continue;
+    for (int i = 0; i < 4; ++i) t.emplace_back(V + E + q, p.face(f)[i], 0.25);
+  }
+  SparseMatrix S(num_child, V);
+  S.setFromTriplets(t.begin(), t.end());
+  return S;
+}
+
+/// The averaging pass (§2.2) over the split mesh `c`, as a matrix on split positions.
+SparseMatrix averaging_matrix(const Topology& c) {
+  const int N = c.num_vertices();
+  std::vector<Triplet> t;
+  t.reserve(10 * static_cast<std::size_t>(N));
+  constexpr double quad_weight = std::numbers::pi / 2, tri_weight = std::numbers::pi / 3;
+  for (int v = 0; v < N; ++v) {
+    switch (c.kind(v)) {
+      case VertexKind::Corner:
+        t.emplace_back(v, v, 1.0);
+        break;
+      case VertexKind::Crease: {
+        t.emplace_back(v, v, 0.5);
+        c.for_each_edge(v, [&](int e, int w) {
+          if (c.edge_sharp(e)) t.emplace_back(v, w, 0.25);
+        });
+        break;
+      }
+      case VertexKind::Smooth:
+      case VertexKind::Dart: {
+        int n_quads = 0, n_tris = 0;
+        for (int h : c.outgoing(v)) (c.face_size(c.face_of(h)) == 4 ? n_quads : n_tris)++;
+        const double alpha = smooth_alpha(n_quads, n_tris);
+        const double total = n_quads * quad_weight + n_tris * tri_weight;
+        double centre = 1.0 - alpha;
+        for (int h : c.outgoing(v)) {
+          const int a = c.target(h), b = c.origin(c.prev(h));
+          if (c.face_size(c.face_of(h)) == 4) {
+            const double w = alpha * quad_weight / total / 4;  // c_f = (v + a + d + b)/4
+            centre += w;
+            t.emplace_back(v, a, w);
+            t.emplace_back(v, c.target(c.next(h)), w);
+            t.emplace_back(v, b, w);
+          } else {
+            const double w = alpha * tri_weight / total;  // c_f = v/4 + 3(a + b)/8
+            centre += w / 4;
+            t.emplace_back(v, a, 3 * w / 8);
+            t.emplace_back(v, b, 3 * w / 8);
+          }
+        }
+        t.emplace_back(v, v, centre);
+        break;
+      }
+    }
+  }
+  SparseMatrix A(N, N);
+  A.setFromTriplets(t.begin(), t.end());  // sums duplicates: a neighbour shared by two faces
+  return A;
+}
+
+}  // namespace
+
+double smooth_alpha(int n_quads, int n_tris) {
+  const int n = n_quads + n_tris;
+  if (n_tris == 0) return 4.0 / n;
+  if (n_quads == 0) {
+    const double c = 3.0 / 8 + std::cos(2 * std::numbers::pi / n) / 4;
+    return 5.0 / 3 - 8.0 / 3 * c * c;
+  }
+  return 12.0 / (3 * n_quads + 2 * n_tris);
+}
+
+Topology refine_topology(const Topology& p) {
+  const int V = p.num_vertices(), E = p.num_edges();
+  std::vector<Face> faces(4 * static_cast<std::size_t>(p.num_faces()));
+  for (int f = 0; f < p.num_faces(); ++f) {
+    const int n = p.face_size(f), first = p.face_first(f);
+    auto vert = [&](int i) { return p.face(f)[i]; };
+    auto edge_point = [&](int i) { return V + p.edge_of(first + (i + n) % n); };  // on (v_i, v_i+1)
+    if (n == 4) {
+      const int centre = V + E + p.quad_index(f);
+      for (int i = 0; i < 4; ++i) faces[4 * f + i] = Face::quad(vert(i), edge_point(i), centre, edge_point(i - 1));
+    } else {
+      for (int i = 0; i < 3; ++i) faces[4 * f + i] = Face::tri(vert(i), edge_point(i), edge_point(i - 1));
+      faces[4 * f + 3] = Face::tri(edge_point(0), edge_point(1), edge_point(2));
+    }
+  }
+  SharpTags tags;
+  tags.corners = p.listed_corners();
+  for (int e = 0; e < E; ++e)
+    if (p.edge_sharp(e) && !p.edge_boundary(e)) {
+      auto [a, b] = p.edge_vertices(e);
+      tags.edges.emplace_back(a, V + e);
+      tags.edges.emplace_back(V + e, b);
+    }
+  return Topology::build(V + E + p.num_quads(), std::move(faces), tags);
+}
+
+SubdivisionStep subdivide(const Topology& parent) {
+  SubdivisionStep step{refine_topology(parent), {}};
+  const SparseMatrix split = split_matrix(parent, step.child.num_vertices());
+  step.stencil = (averaging_matrix(step.child) * split).pruned();
+  return step;
+}
+
+}  // namespace subflow

@@ -1,0 +1,49 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Shared corpus of named test meshes, used by every suite.
+file(GLOB SUBFLOW_CORPUS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/*.cpp)
+add_library(subflow_corpus STATIC ${SUBFLOW_CORPUS_SOURCES})
+target_include_directories(subflow_corpus PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(subflow_corpus PUBLIC subflow_engine)
+
+# Where tests find the shipped examples and write scratch files.
+set(SUBFLOW_TEST_DEFINES
+  SUBFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SUBFLOW_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+file(GLOB_RECURSE SUBFLOW_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*_test.cpp)
+add_executable(subflow_engine_tests ${SUBFLOW_ENGINE_TESTS})
+target_link_libraries(subflow_engine_tests PRIVATE subflow_corpus subflow_engine GTest::gtest GTest::gtest_main)
+target_compile_definitions(subflow_engine_tests PRIVATE ${SUBFLOW_TEST_DEFINES})
+gtest_discover_tests(subflow_engine_tests DISCOVERY_TIMEOUT 60)
+
+file(GLOB_RECURSE SUBFLOW_API_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/api/*_test.cpp)
+if(SUBFLOW_API_TESTS)
+  add_executable(subflow_api_tests ${SUBFLOW_API_TESTS})
+  target_link_libraries(subflow_api_tests PRIVATE subflow_corpus subflow_api GTest::gtest GTest::gtest_main)
+  target_compile_definitions(subflow_api_tests PRIVATE ${SUBFLOW_TEST_DEFINES})
+  gtest_discover_tests(subflow_api_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# OpenSubdiv as an independent oracle (test-only). Debian's CMake package files for
+# OpenSubdiv are broken, so the library and headers are located directly.
+find_path(OSD_INCLUDE_DIR opensubdiv/far/topologyRefiner.h)
+find_library(OSD_CPU_LIBRARY osdCPU)
+file(GLOB_RECURSE SUBFLOW_OSD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/oracle/*_test.cpp)
+if(OSD_INCLUDE_DIR AND OSD_CPU_LIBRARY AND SUBFLOW_OSD_TESTS)
+  add_executable(subflow_oracle_tests ${SUBFLOW_OSD_TESTS})
+  target_include_directories(subflow_oracle_tests PRIVATE ${OSD_INCLUDE_DIR})
+  target_link_libraries(subflow_oracle_tests PRIVATE subflow_corpus subflow_engine ${OSD_CPU_LIBRARY} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(subflow_oracle_tests PRIVATE ${SUBFLOW_TEST_DEFINES})
+  gtest_discover_tests(subflow_oracle_tests DISCOVERY_TIMEOUT 60)
+elseif(SUBFLOW_OSD_TESTS)
+  message(FATAL_ERROR "OpenSubdiv (libosd-dev) not found: run scripts/setup")
+endif()
+
+# End-to-end checks of the command-line tool and the glTF validator.
+file(GLOB SUBFLOW_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(script ${SUBFLOW_SCRIPT_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:subflow> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+endforeach()
