@@ -11,27 +11,7 @@ namespace {
 
 std::string face_pointer(int f) { return "/mesh/faces/" + std::to_string(f); }
 
-std::uint64_t edge_key(int a, int b, int num_vertices) {
-  auto lo = static_cast<std::uint64_t>(std::min(a, b));
-  auto hi = static_cast<std::uint64_t>(std::max(a, b));
-  return lo * static_cast<std::uint64_t>(num_vertices) + hi;
-}
-
 }  // namespace
-
-int Topology::next(int h) const {
-  const int f = he_face_[h];
-  const int first = face_first_[f];
-  const int n = face_first_[f + 1] - first;
-  return first + (h - first + 1) % n;
-}
-
-int Topology::prev(int h) const {
-  const int f = he_face_[h];
-  const int first = face_first_[f];
-  const int n = face_first_[f + 1] - first;
-  return first + (h - first + n - 1) % n;
-}
 
 int Topology::find_edge(int a, int b) const {
   const auto out = outgoing(a);
@@ -86,41 +66,58 @@ Topology Topology::build(int num_vertices, std::vector<Face> faces, const SharpT
       t.he_face_[t.face_first_[f] + i] = f;
     }
 
-  // Edges: group half-edges by their undirected vertex pair.
-  std::vector<std::pair<std::uint64_t, int>> keyed(H);
-  for (int h = 0; h < H; ++h) keyed[h] = {edge_key(t.he_origin_[h], t.target(h), num_vertices), h};
-  std::sort(keyed.begin(), keyed.end());
+  // Edges: group half-edges by their undirected vertex pair, bucketed by the lower vertex
+  // (a counting sort: buckets hold a vertex's few edges), numbered by (lower, upper) vertex.
+  std::vector<int> lower(H), upper(H);
+  for (int h = 0; h < H; ++h) {
+    const int a = t.he_origin_[h], b = t.target(h);
+    lower[h] = std::min(a, b);
+    upper[h] = std::max(a, b);
+  }
+  std::vector<int> bucket_first(num_vertices + 1, 0);
+  for (int h = 0; h < H; ++h) ++bucket_first[lower[h] + 1];
+  for (int v = 0; v < num_vertices; ++v) bucket_first[v + 1] += bucket_first[v];
+  std::vector<int> bucket(H), fill(bucket_first.begin(), bucket_first.end() - 1);
+  for (int h = 0; h < H; ++h) bucket[fill[lower[h]]++] = h;
   t.he_twin_.assign(H, -1);
   t.he_edge_.assign(H, -1);
-  for (int i = 0; i < H;) {
-    int j = i + 1;
-    while (j < H && keyed[j].first == keyed[i].first) ++j;
-    const int h0 = keyed[i].second;
-    if (j - i > 2) {
-      const int f = t.he_face_[keyed[i + 2].second];
-      throw InvalidInputError(face_pointer(f), "edge (" + std::to_string(t.origin(h0)) + ", " + std::to_string(t.target(h0)) +
-                                                   ") has more than two faces (non-manifold); face " + std::to_string(f) +
-                                                   " is the third");
-    }
-    const int e = t.num_edges();
-    t.edge_vertices_.emplace_back(t.origin(h0), t.target(h0));
-    t.edge_he_.push_back(h0);
-    t.edge_faces_.push_back(static_cast<std::uint8_t>(j - i));
-    t.he_edge_[h0] = e;
-    if (j - i == 2) {
-      const int h1 = keyed[i + 1].second;
-      if (t.origin(h0) == t.origin(h1)) {
-        const int f = std::max(t.he_face_[h0], t.he_face_[h1]);
-        throw InvalidInputError(face_pointer(f), "face " + std::to_string(f) + " is oriented inconsistently with face " +
-                                                     std::to_string(std::min(t.he_face_[h0], t.he_face_[h1])) +
-                                                     ": both run along edge (" + std::to_string(t.origin(h0)) + ", " +
-                                                     std::to_string(t.target(h0)) + ") in the same direction");
+  t.edge_vertices_.reserve(H / 2 + 1);
+  for (int v = 0; v < num_vertices; ++v) {
+    const auto first = bucket.begin() + bucket_first[v], last = bucket.begin() + bucket_first[v + 1];
+    // Insertion sort by (upper vertex, half-edge): a bucket holds a handful of half-edges.
+    for (auto i = first + (first != last); i < last; ++i)
+      for (auto j = i; j != first && (upper[*(j - 1)] > upper[*j] || (upper[*(j - 1)] == upper[*j] && *(j - 1) > *j)); --j)
+        std::iter_swap(j - 1, j);
+    for (auto i = first; i != last;) {
+      auto j = i + 1;
+      while (j != last && upper[*j] == upper[*i]) ++j;
+      const int h0 = *i;
+      if (j - i > 2) {
+        const int f = t.he_face_[*(i + 2)];
+        throw InvalidInputError(face_pointer(f), "edge (" + std::to_string(t.origin(h0)) + ", " + std::to_string(t.target(h0)) +
+                                                     ") has more than two faces (non-manifold); face " + std::to_string(f) +
+                                                     " is the third");
       }
-      t.he_twin_[h0] = h1;
-      t.he_twin_[h1] = h0;
-      t.he_edge_[h1] = e;
+      const int e = t.num_edges();
+      t.edge_vertices_.emplace_back(t.origin(h0), t.target(h0));
+      t.edge_he_.push_back(h0);
+      t.edge_faces_.push_back(static_cast<std::uint8_t>(j - i));
+      t.he_edge_[h0] = e;
+      if (j - i == 2) {
+        const int h1 = *(i + 1);
+        if (t.origin(h0) == t.origin(h1)) {
+          const int f = std::max(t.he_face_[h0], t.he_face_[h1]);
+          throw InvalidInputError(face_pointer(f), "face " + std::to_string(f) + " is oriented inconsistently with face " +
+                                                       std::to_string(std::min(t.he_face_[h0], t.he_face_[h1])) +
+                                                       ": both run along edge (" + std::to_string(t.origin(h0)) + ", " +
+                                                       std::to_string(t.target(h0)) + ") in the same direction");
+        }
+        t.he_twin_[h0] = h1;
+        t.he_twin_[h1] = h0;
+        t.he_edge_[h1] = e;
+      }
+      i = j;
     }
-    i = j;
   }
 
   // Outgoing half-edges per vertex in counter-clockwise order.

@@ -57,8 +57,14 @@ class Topology {
   int origin(int h) const { return he_origin_[h]; }
   int target(int h) const { return he_origin_[next(h)]; }
   int face_of(int h) const { return he_face_[h]; }
-  int next(int h) const;
-  int prev(int h) const;
+  int next(int h) const {
+    const int f = he_face_[h], first = face_first_[f], n = face_first_[f + 1] - first;
+    return h + 1 - first == n ? first : h + 1;
+  }
+  int prev(int h) const {
+    const int f = he_face_[h], first = face_first_[f], n = face_first_[f + 1] - first;
+    return h == first ? first + n - 1 : h - 1;
+  }
   int twin(int h) const { return he_twin_[h]; }  // -1 on the mesh boundary
   int edge_of(int h) const { return he_edge_[h]; }
   /// Next outgoing half-edge counter-clockwise around origin(h), -1 past a boundary.

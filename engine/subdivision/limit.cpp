@@ -3,12 +3,13 @@
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
 #include <cmath>
-#include <map>
+#include <unordered_map>
 #include <numbers>
 #include <span>
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/sparse_rows.h"
 
 namespace subflow {
 namespace {
@@ -192,9 +193,12 @@ LimitMasks limit_masks(const Topology& t) {
   const int V = t.num_vertices();
   LimitMasks masks;
   masks.halfedge_sector.assign(t.num_halfedges(), -1);
-  std::vector<Eigen::Triplet<double>> pos, tan1, tan2;
-  std::map<std::string, RingMasks> cache;  // by configuration signature
-  std::vector<int> sector;
+  SparseRowBuilder pos(V, V, 8 * static_cast<std::size_t>(V));
+  SparseRowBuilder tan1(t.num_halfedges(), V, 8 * static_cast<std::size_t>(V));  // at most one sector per corner
+  SparseRowBuilder tan2(t.num_halfedges(), V, 8 * static_cast<std::size_t>(V));
+  std::unordered_map<std::string, RingMasks> cache;  // by configuration signature
+  std::vector<int> sector, starts;
+  std::string key;
 
   for (int v = 0; v < V; ++v) {
     const auto out = t.outgoing(v);
@@ -202,7 +206,7 @@ LimitMasks limit_masks(const Topology& t) {
     const VertexKind kind = t.kind(v);
     const bool sharp = kind == VertexKind::Crease || kind == VertexKind::Corner;
     // Sectors start at the sharp outgoing edges of a sharp vertex (out[0] on the boundary).
-    std::vector<int> starts;
+    starts.clear();
     if (sharp)
       for (int i = 0; i < n; ++i)
         if (t.edge_sharp(t.edge_of(out[i]))) starts.push_back(i);
@@ -216,7 +220,7 @@ LimitMasks limit_masks(const Topology& t) {
       for (int i = first; i < end; ++i) sector.push_back(out[i % n]);
 
       // Signature: kind, face sizes in order, sharp spokes (darts). Positions never enter.
-      std::string key(1, static_cast<char>('0' + static_cast<int>(kind)));
+      key.assign(1, static_cast<char>('0' + static_cast<int>(kind)));
       key += closed ? 'c' : 'o';
       for (int h : sector) {
         key += t.face_size(t.face_of(h)) == 4 ? 'q' : 't';
@@ -242,19 +246,18 @@ LimitMasks limit_masks(const Topology& t) {
       masks.sector_is_corner.push_back(rm.corner);
       for (int h : sector) masks.halfedge_sector[h] = sid;
       for (std::size_t i = 0; i < ring.ring.size(); ++i) {
-        if (s == 0 && rm.position(i) != 0) pos.emplace_back(v, ring.ring[i], rm.position(i));
-        if (rm.tangent1(i) != 0) tan1.emplace_back(sid, ring.ring[i], rm.tangent1(i));
-        if (rm.tangent2(i) != 0) tan2.emplace_back(sid, ring.ring[i], rm.tangent2(i));
+        if (s == 0 && rm.position(i) != 0) pos.add(ring.ring[i], rm.position(i));
+        if (rm.tangent1(i) != 0) tan1.add(ring.ring[i], rm.tangent1(i));
+        if (rm.tangent2(i) != 0) tan2.add(ring.ring[i], rm.tangent2(i));
       }
+      tan1.end_row();
+      tan2.end_row();
     }
+    pos.end_row();
   }
-  const int S = masks.num_sectors();
-  masks.position.resize(V, V);
-  masks.position.setFromTriplets(pos.begin(), pos.end());
-  masks.tangent1.resize(S, V);
-  masks.tangent1.setFromTriplets(tan1.begin(), tan1.end());
-  masks.tangent2.resize(S, V);
-  masks.tangent2.setFromTriplets(tan2.begin(), tan2.end());
+  masks.position = pos.build();
+  masks.tangent1 = tan1.build();
+  masks.tangent2 = tan2.build();
   return masks;
 }
 

@@ -1,5 +1,7 @@
 #include "engine/subdivision/subdivide.h"
 
+#include "engine/core/sparse_rows.h"
+
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -7,47 +9,51 @@
 namespace subflow {
 namespace {
 
-using Triplet = Eigen::Triplet<double>;
-
-/// The linear split (§2.1) as a matrix: child vertex positions before averaging.
-SparseMatrix split_matrix(const Topology& p, int num_child) {
-  const int V = p.num_vertices(), E = p.num_edges();
-  std::vector<Triplet> t;
-  t.reserve(V + 2 * E + 4 * p.num_quads());
-  for (int v = 0; v < V; ++v) t.emplace_back(v, v, 1.0);
-  for (int e = 0; e < E; ++e) {
-    auto [a, b] = p.edge_vertices(e);
-    t.emplace_back(V + e, a, 0.5);
-    t.emplace_back(V + e, b, 0.5);
+/// The split position of a child vertex (§2.1) in terms of parent vertices.
+class SplitPoints {
+ public:
+  explicit SplitPoints(const Topology& p) : p_(p), quad_face_(p.num_quads()) {
+    for (int f = 0; f < p.num_faces(); ++f)
+      if (p.quad_index(f) >= 0) quad_face_[p.quad_index(f)] = f;
   }
-  for (int f = 0; f < p.num_faces(); ++f) {
-    const int q = p.quad_index(f);
-    if (q < 0) continue;
-    for (int i = 0; i < 4; ++i) t.emplace_back(V + E + q, p.face(f)[i], 0.25);
+  /// Adds w times split point `c` to the current row.
+  void add(SparseRowBuilder& row, int c, double w) const {
+    const int V = p_.num_vertices(), E = p_.num_edges();
+    if (c < V) {
+      row.add(c, w);
+    } else if (c < V + E) {
+      auto [a, b] = p_.edge_vertices(c - V);
+      row.add(a, w / 2);
+      row.add(b, w / 2);
+    } else {
+      const Face& f = p_.face(quad_face_[c - V - E]);
+      for (int i = 0; i < 4; ++i) row.add(f[i], w / 4);
+    }
   }
-  SparseMatrix S(num_child, V);
-  S.setFromTriplets(t.begin(), t.end());
-  return S;
-}
 
-/// The averaging pass (§2.2) over the split mesh `c`, as a matrix on split positions.
-SparseMatrix averaging_matrix(const Topology& c) {
+ private:
+  const Topology& p_;
+  std::vector<int> quad_face_;
+};
+
+/// The averaging pass (§2.2) over the split mesh `c`, composed with the split: one stencil row
+/// per child vertex in terms of the parent vertices.
+SparseMatrix stencil_matrix(const Topology& parent, const Topology& c) {
   const int N = c.num_vertices();
-  std::vector<Triplet> t;
-  t.reserve(10 * static_cast<std::size_t>(N));
+  const SplitPoints split(parent);
+  SparseRowBuilder row(N, parent.num_vertices(), 12 * static_cast<std::size_t>(N));
   constexpr double quad_weight = std::numbers::pi / 2, tri_weight = std::numbers::pi / 3;
   for (int v = 0; v < N; ++v) {
     switch (c.kind(v)) {
       case VertexKind::Corner:
-        t.emplace_back(v, v, 1.0);
+        split.add(row, v, 1.0);
         break;
-      case VertexKind::Crease: {
-        t.emplace_back(v, v, 0.5);
+      case VertexKind::Crease:
+        split.add(row, v, 0.5);
         c.for_each_edge(v, [&](int e, int w) {
-          if (c.edge_sharp(e)) t.emplace_back(v, w, 0.25);
+          if (c.edge_sharp(e)) split.add(row, w, 0.25);
         });
         break;
-      }
       case VertexKind::Smooth:
       case VertexKind::Dart: {
         int n_quads = 0, n_tris = 0;
@@ -60,24 +66,23 @@ SparseMatrix averaging_matrix(const Topology& c) {
           if (c.face_size(c.face_of(h)) == 4) {
             const double w = alpha * quad_weight / total / 4;  // c_f = (v + a + d + b)/4
             centre += w;
-            t.emplace_back(v, a, w);
-            t.emplace_back(v, c.target(c.next(h)), w);
-            t.emplace_back(v, b, w);
+            split.add(row, a, w);
+            split.add(row, c.target(c.next(h)), w);
+            split.add(row, b, w);
           } else {
             const double w = alpha * tri_weight / total;  // c_f = v/4 + 3(a + b)/8
             centre += w / 4;
-            t.emplace_back(v, a, 3 * w / 8);
-            t.emplace_back(v, b, 3 * w / 8);
+            split.add(row, a, 3 * w / 8);
+            split.add(row, b, 3 * w / 8);
           }
         }
-        t.emplace_back(v, v, centre);
+        split.add(row, v, centre);
         break;
       }
     }
+    row.end_row();
   }
-  SparseMatrix A(N, N);
-  A.setFromTriplets(t.begin(), t.end());  // sums duplicates: a neighbour shared by two faces
-  return A;
+  return row.build();
 }
 
 }  // namespace
@@ -120,8 +125,7 @@ Topology refine_topology(const Topology& p) {
 
 SubdivisionStep subdivide(const Topology& parent) {
   SubdivisionStep step{refine_topology(parent), {}};
-  const SparseMatrix split = split_matrix(parent, step.child.num_vertices());
-  step.stencil = (averaging_matrix(step.child) * split).pruned();
+  step.stencil = stencil_matrix(parent, step.child);
   return step;
 }
 

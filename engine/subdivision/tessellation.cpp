@@ -1,5 +1,6 @@
 #include "engine/subdivision/tessellation.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 
 #include "engine/subdivision/limit.h"

@@ -1,0 +1,558 @@
+#include "api/job.h"
+
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+
+#include "engine/core/errors.h"
+#include "engine/io/obj.h"
+#include "engine/mesh/build_topology.h"
+
+namespace subflow {
+namespace {
+
+using nlohmann::json;
+
+// --- Enum names ----------------------------------------------------------------------------
+
+template <class E>
+struct EnumName {
+  std::string_view name;
+  E value;
+};
+
+constexpr std::array<EnumName<FlowType>, 3> kFlowTypes{
+    {{"none", FlowType::None}, {"mean_curvature", FlowType::MeanCurvature}, {"willmore", FlowType::Willmore}}};
+constexpr std::array<EnumName<StopRule>, 2> kStopRules{{{"energy", StopRule::Energy}, {"displacement", StopRule::Displacement}}};
+constexpr std::array<EnumName<OutputFormat>, 3> kFormats{
+    {{"glb", OutputFormat::Glb}, {"gltf", OutputFormat::Gltf}, {"obj", OutputFormat::Obj}}};
+constexpr std::array<EnumName<SurfaceKind>, 2> kSurfaces{{{"limit", SurfaceKind::Limit}, {"control", SurfaceKind::Control}}};
+
+template <class E, std::size_t N>
+std::string_view name_of(const std::array<EnumName<E>, N>& table, E value) {
+  for (const auto& entry : table)
+    if (entry.value == value) return entry.name;
+  return "?";
+}
+
+template <class E, std::size_t N>
+std::optional<E> value_of(const std::array<EnumName<E>, N>& table, std::string_view name) {
+  for (const auto& entry : table)
+    if (entry.name == name) return entry.value;
+  return std::nullopt;
+}
+
+// --- JSON pointers (RFC 6901) --------------------------------------------------------------
+
+std::string child(const std::string& pointer, std::string_view key) {
+  std::string out = pointer + "/";
+  for (char c : key) {
+    if (c == '~') out += "~0";
+    else if (c == '/') out += "~1";
+    else out += c;
+  }
+  return out;
+}
+
+std::string child(const std::string& pointer, std::size_t index) { return pointer + "/" + std::to_string(index); }
+
+std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
+
+// --- Schema pass ---------------------------------------------------------------------------
+
+/// What a value is, for "must be X, got Y" messages: scalars verbatim, containers by kind.
+std::string got(const json& v) {
+  switch (v.type()) {
+    case json::value_t::object: return "an object";
+    case json::value_t::array: return "an array";
+    case json::value_t::string: return "a string";
+    case json::value_t::null: return "null";
+    default: return v.dump();
+  }
+}
+
+[[noreturn]] void invalid(const std::string& pointer, std::string detail) {
+  throw ProblemError(invalid_job(pointer, std::move(detail)));
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// `v` must be an object whose members all appear in job_object_fields().at(pattern).
+void check_object(const json& v, const std::string& pointer, const std::string& pattern) {
+  if (!v.is_object()) invalid(pointer, "must be an object, got " + got(v));
+  const std::vector<std::string>& allowed = job_object_fields().at(pattern);
+  for (const auto& [key, value] : v.items()) {
+    if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+    std::string detail = "unknown field " + in_quotes(key) + (pointer.empty() ? " at the top level" : " in " + pointer);
+    std::string best;
+    std::size_t best_distance = 3;  // suggest only near misses (typos)
+    for (const std::string& name : allowed)
+      if (const std::size_t d = edit_distance(key, name); d < best_distance) best = name, best_distance = d;
+    if (!best.empty()) detail += "; did you mean " + in_quotes(best) + "?";
+    detail += " (accepted:";
+    for (std::size_t i = 0; i < allowed.size(); ++i) detail += (i ? ", " : " ") + allowed[i];
+    invalid(child(pointer, key), detail + ")");
+  }
+}
+
+const json* member(const json& object, std::string_view key) {
+  const auto it = object.find(key);
+  return it == object.end() ? nullptr : &*it;
+}
+
+const json& array(const json& v, const std::string& pointer) {
+  if (!v.is_array()) invalid(pointer, "must be an array, got " + got(v));
+  return v;
+}
+
+double number(const json& v, const std::string& pointer) {
+  if (!v.is_number()) invalid(pointer, "must be a number, got " + got(v));
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) invalid(pointer, "must be a finite number");
+  return d;
+}
+
+double positive(const json& v, const std::string& pointer) {
+  const double d = number(v, pointer);
+  if (!(d > 0)) invalid(pointer, "must be > 0, got " + v.dump());
+  return d;
+}
+
+/// The value of a JSON Schema "integer" (a number with zero fractional part, so 3.0 counts),
+/// saturated to the int64 range; nullopt for anything else.
+std::optional<std::int64_t> integer_value(const json& v) {
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<std::uint64_t>();
+    return u > static_cast<std::uint64_t>(INT64_MAX) ? INT64_MAX : static_cast<std::int64_t>(u);
+  }
+  if (v.is_number_integer()) return v.get<std::int64_t>();
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    if (!std::isfinite(d) || d != std::floor(d)) return std::nullopt;
+    if (d >= 9.2e18) return INT64_MAX;
+    if (d <= -9.2e18) return INT64_MIN;
+    return static_cast<std::int64_t>(d);
+  }
+  return std::nullopt;
+}
+
+int integer(const json& v, const std::string& pointer, int lo, int hi = INT_MAX) {
+  const auto i = integer_value(v);
+  if (!i) invalid(pointer, "must be an integer, got " + got(v));
+  if (*i < lo || *i > hi)
+    invalid(pointer, (hi == INT_MAX ? "must be >= " + std::to_string(lo)
+                                    : "must be between " + std::to_string(lo) + " and " + std::to_string(hi)) +
+                         ", got " + v.dump());
+  return static_cast<int>(*i);
+}
+
+bool boolean(const json& v, const std::string& pointer) {
+  if (!v.is_boolean()) invalid(pointer, "must be true or false, got " + got(v));
+  return v.get<bool>();
+}
+
+const std::string& string(const json& v, const std::string& pointer) {
+  if (!v.is_string()) invalid(pointer, "must be a string, got " + got(v));
+  return v.get_ref<const std::string&>();
+}
+
+template <class E, std::size_t N>
+E enumerated(const json& v, const std::string& pointer, const std::array<EnumName<E>, N>& table) {
+  std::string names;
+  for (std::size_t i = 0; i < N; ++i) names += (i ? ", " : "") + in_quotes(table[i].name);
+  if (!v.is_string()) invalid(pointer, "must be one of " + names + ", got " + got(v));
+  const auto value = value_of(table, v.get_ref<const std::string&>());
+  if (!value) invalid(pointer, "must be one of " + names + ", got " + v.dump());
+  return *value;
+}
+
+/// Length in Unicode code points (JSON Schema maxLength), counting UTF-8 lead bytes.
+std::size_t code_points(const std::string& s) {
+  return static_cast<std::size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
+}
+
+/// One schema pass over a job document. Geometry problems met on the way (they are 422, not
+/// 400) are remembered, not thrown, so that every schema violation is reported first.
+class JobReader {
+ public:
+  Job read(const json& body) {
+    Job job;
+    check_object(body, "", "");
+    if (const json* v = member(body, "name")) {
+      job.name = string(*v, "/name");
+      if (const std::size_t n = code_points(job.name); n > 200)
+        invalid("/name", "must be at most 200 characters, got " + std::to_string(n));
+    }
+    const json* mesh = member(body, "mesh");
+    if (!mesh) invalid("/mesh", "missing required field \"mesh\"");
+    read_mesh(*mesh, job.mesh);
+    if (const json* v = member(body, "curves")) {
+      const json& curves = array(*v, "/curves");
+      for (std::size_t c = 0; c < curves.size(); ++c) job.mesh.curves.push_back(read_curve(curves[c], child("/curves", c)));
+    }
+    if (const json* v = member(body, "corners")) {
+      const json& corners = array(*v, "/corners");
+      for (std::size_t i = 0; i < corners.size(); ++i) {
+        const std::string pointer = child("/corners", i);
+        job.mesh.corners.push_back(index(corners[i], pointer, pointer, "corner"));
+      }
+    }
+    if (const json* v = member(body, "flow")) job.flow = read_flow(*v);
+    if (const json* v = member(body, "output")) job.output = read_output(*v);
+    return job;
+  }
+
+  /// The first geometry problem seen during read(), if any.
+  const std::optional<Problem>& geometry() const { return geometry_; }
+
+ private:
+  void defer(std::string pointer, std::string detail) {
+    if (!geometry_) geometry_ = unusable_geometry(std::move(pointer), std::move(detail));
+  }
+
+  /// A vertex index: must be an integer (else 400). One outside the int range cannot name a
+  /// vertex: a deferred 422 at `geometry_pointer`, like any other index out of range.
+  int index(const json& v, const std::string& pointer, const std::string& geometry_pointer, const char* what) {
+    const auto i = integer_value(v);
+    if (!i) invalid(pointer, "must be an integer (a 0-based vertex index), got " + got(v));
+    if (*i < INT_MIN || *i > INT_MAX) {
+      defer(geometry_pointer, std::string(what) + " refers to vertex " + v.dump() + ", which does not exist");
+      return -1;
+    }
+    return static_cast<int>(*i);
+  }
+
+  /// Three numbers. Non-finite values are not refused here: they are geometry (422), found by
+  /// build_topology with the vertex or co-normal named.
+  static Eigen::Vector3d vec3(const json& v, const std::string& pointer) {
+    if (!v.is_array()) invalid(pointer, "must be an array of 3 numbers, got " + got(v));
+    if (v.size() != 3) invalid(pointer, "must be an array of 3 numbers, got " + std::to_string(v.size()) + " elements");
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) {
+      if (!v[k].is_number()) invalid(child(pointer, k), "must be a number, got " + got(v[k]));
+      p[k] = v[k].get<double>();
+    }
+    return p;
+  }
+
+  void read_mesh(const json& v, ControlMesh& mesh) {
+    check_object(v, "/mesh", "/mesh");
+    const json* vertices = member(v, "vertices");
+    const json* faces = member(v, "faces");
+    const json* obj = member(v, "obj");
+    if (obj && (vertices || faces)) invalid("/mesh/obj", "give the mesh either as vertices + faces or as obj, not both");
+    if (obj) {
+      const std::string& text = string(*obj, "/mesh/obj");
+      try {
+        mesh = read_obj(text, "/mesh/obj");
+      } catch (const InvalidInputError& e) {
+        defer(e.pointer(), e.what());
+      }
+      return;
+    }
+    if (!vertices && !faces) invalid("/mesh", "the mesh needs \"vertices\" and \"faces\", or \"obj\"");
+    if (!vertices) invalid("/mesh/vertices", "missing: \"faces\" need \"vertices\"");
+    if (!faces) invalid("/mesh/faces", "missing: \"vertices\" need \"faces\"");
+
+    const json& vs = array(*vertices, "/mesh/vertices");
+    mesh.positions.resize(static_cast<Eigen::Index>(vs.size()), 3);
+    for (std::size_t i = 0; i < vs.size(); ++i)
+      mesh.positions.row(static_cast<Eigen::Index>(i)) = vec3(vs[i], child("/mesh/vertices", i)).transpose();
+
+    const json& fs = array(*faces, "/mesh/faces");
+    mesh.faces.reserve(fs.size());
+    for (std::size_t f = 0; f < fs.size(); ++f) {
+      const std::string pointer = child("/mesh/faces", f);
+      const json& face = array(fs[f], pointer);
+      Face out;
+      const std::string what = "face " + std::to_string(f);
+      for (std::size_t k = 0; k < face.size(); ++k) {
+        const int i = index(face[k], child(pointer, k), pointer, what.c_str());
+        // Face marks a triangle by v[3] == -1, so a negative index must not reach it.
+        if (i < 0)
+          defer(pointer, what + " refers to vertex " + face[k].dump() + ", which does not exist (indices are 0-based)");
+        if (k < 4) out.v[k] = i;
+      }
+      // A face of other than 3 or 4 vertices is well-formed JSON of the right types, and
+      // API.md lists face shapes among the geometry problems, so it is a 422 at the face
+      // (like a repeated vertex), not a 400 schema violation.
+      if (face.size() != 3 && face.size() != 4) {
+        defer(pointer, "face " + std::to_string(f) + " has " + std::to_string(face.size()) +
+                           " vertices; faces are triangles or quads (3 or 4 vertices)");
+        out = Face::tri(0, 1, 2);  // placeholder: never used, the deferred problem is thrown first
+      }
+      mesh.faces.push_back(out);
+    }
+  }
+
+  FeatureCurve read_curve(const json& v, const std::string& pointer) {
+    check_object(v, pointer, "/curves/*");
+    FeatureCurve curve;
+    const json* vertices = member(v, "vertices");
+    if (!vertices) invalid(child(pointer, "vertices"), "missing required field \"vertices\"");
+    const std::string vp = child(pointer, "vertices");
+    const json& cv = array(*vertices, vp);
+    for (std::size_t i = 0; i < cv.size(); ++i) curve.vertices.push_back(index(cv[i], child(vp, i), child(vp, i), "curve vertex"));
+    if (const json* c = member(v, "closed")) curve.closed = boolean(*c, child(pointer, "closed"));
+    for (auto [name, out] : {std::pair{"conormals", &curve.conormals}, std::pair{"conormals_right", &curve.conormals_right}}) {
+      const json* n = member(v, name);
+      if (!n) continue;
+      const std::string np = child(pointer, name);
+      const json& normals = array(*n, np);
+      for (std::size_t i = 0; i < normals.size(); ++i) out->push_back(vec3(normals[i], child(np, i)));
+    }
+    return curve;
+  }
+
+  static FlowOptions read_flow(const json& v) {
+    check_object(v, "/flow", "/flow");
+    FlowOptions flow;
+    if (const json* x = member(v, "type")) flow.type = enumerated(*x, "/flow/type", kFlowTypes);
+    if (const json* x = member(v, "time_step")) flow.time_step = positive(*x, "/flow/time_step");
+    if (const json* x = member(v, "max_steps")) flow.max_steps = integer(*x, "/flow/max_steps", 0);
+    if (const json* x = member(v, "tolerance")) flow.tolerance = positive(*x, "/flow/tolerance");
+    if (const json* x = member(v, "stop")) flow.stop = enumerated(*x, "/flow/stop", kStopRules);
+    if (const json* x = member(v, "quadrature_epsilon")) flow.quadrature_epsilon = positive(*x, "/flow/quadrature_epsilon");
+    // ENGINE.md §4 caps k at 4; k >= 1 for flows is the engine's rule, not the format's.
+    if (const json* x = member(v, "quadrature_level")) flow.quadrature_level = integer(*x, "/flow/quadrature_level", 0, 4);
+    if (const json* r = member(v, "regularization")) {
+      const std::string p = "/flow/regularization";
+      check_object(*r, p, p);
+      RegularizationOptions& reg = flow.regularization;
+      if (const json* x = member(*r, "enabled")) reg.enabled = boolean(*x, p + "/enabled");
+      if (const json* x = member(*r, "every")) reg.every = integer(*x, p + "/every", 1);
+      if (const json* x = member(*r, "time_step")) reg.time_step = positive(*x, p + "/time_step");
+      if (const json* x = member(*r, "max_iterations")) reg.max_iterations = integer(*x, p + "/max_iterations", 0);
+    }
+    return flow;
+  }
+
+  static OutputOptions read_output(const json& v) {
+    check_object(v, "/output", "/output");
+    OutputOptions output;
+    if (const json* x = member(v, "format")) output.format = enumerated(*x, "/output/format", kFormats);
+    if (const json* x = member(v, "surface")) output.surface = enumerated(*x, "/output/surface", kSurfaces);
+    if (const json* x = member(v, "level")) output.level = integer(*x, "/output/level", 0, 6);
+    return output;
+  }
+
+  std::optional<Problem> geometry_;
+};
+
+// --- Text to DOM ---------------------------------------------------------------------------
+
+/// Builds the DOM like json::parse, but knows the JSON pointer of the value being read, so a
+/// number that overflows a double can be blamed on its field, and refuses duplicate members
+/// (json::parse keeps the last one silently).
+class DomBuilder final : public nlohmann::json_sax<json> {
+ public:
+  json root;
+  std::optional<Problem> problem;
+
+  bool null() override { return put(nullptr); }
+  bool boolean(bool b) override { return put(b); }
+  bool number_integer(number_integer_t v) override { return put(v); }
+  bool number_unsigned(number_unsigned_t v) override { return put(v); }
+  bool number_float(number_float_t v, const string_t&) override { return put(v); }
+  bool string(string_t& s) override { return put(std::move(s)); }
+  bool binary(binary_t& b) override { return put(json::binary(std::move(b))); }
+
+  bool start_object(std::size_t) override { return open(json::object()); }
+  bool start_array(std::size_t) override { return open(json::array()); }
+  bool end_object() override { return close(); }
+  bool end_array() override { return close(); }
+
+  bool key(string_t& k) override {
+    Frame& top = stack_.back();
+    if (top.node->contains(k)) {
+      problem = invalid_job(child(top.pointer, k), "duplicate field " + in_quotes(k) + (top.pointer.empty() ? " at the top level" : " in " + top.pointer));
+      return false;
+    }
+    top.key = std::move(k);
+    return true;
+  }
+
+  bool parse_error(std::size_t position, const std::string&, const nlohmann::json::exception& ex) override {
+    std::string message = ex.what();
+    if (const auto end = message.find("] "); message.starts_with("[json.exception.") && end != std::string::npos)
+      message.erase(0, end + 2);
+    if (ex.id == 406) {  // out_of_range.406: a number that overflows a double
+      problem = overflow(value_pointer());
+    } else {
+      problem = malformed_json("the body is not valid JSON (byte " + std::to_string(position) + "): " + message);
+    }
+    return false;
+  }
+
+ private:
+  struct Frame {
+    json* node;
+    std::string pointer;
+    std::string key;  // objects: the member being read
+  };
+
+  /// The pointer of the next value of the innermost open container.
+  std::string value_pointer() const {
+    if (stack_.empty()) return "";
+    const Frame& top = stack_.back();
+    return top.node->is_array() ? child(top.pointer, top.node->size()) : child(top.pointer, top.key);
+  }
+
+  json* place(json value) {
+    if (stack_.empty()) {
+      root = std::move(value);
+      return &root;
+    }
+    Frame& top = stack_.back();
+    if (top.node->is_array()) {
+      top.node->push_back(std::move(value));
+      return &top.node->back();
+    }
+    return &((*top.node)[top.key] = std::move(value));
+  }
+
+  bool put(json value) {
+    place(std::move(value));
+    return true;
+  }
+  bool open(json container) {
+    std::string pointer = value_pointer();
+    stack_.push_back({place(std::move(container)), std::move(pointer), {}});
+    return true;
+  }
+  bool close() {
+    stack_.pop_back();
+    return true;
+  }
+
+  /// A coordinate is geometry (API.md: "NaN/Inf coordinate" is a 422); elsewhere a number too
+  /// large for a double is a schema violation.
+  static Problem overflow(const std::string& pointer) {
+    std::vector<std::string> tokens;
+    for (std::size_t start = 1; start <= pointer.size();) {
+      const std::size_t end = std::min(pointer.find('/', start), pointer.size());
+      tokens.push_back(pointer.substr(start, end - start));
+      start = end + 1;
+    }
+    if (tokens.size() == 4 && tokens[0] == "mesh" && tokens[1] == "vertices")
+      return unusable_geometry("/mesh/vertices/" + tokens[2],
+                               "vertex " + tokens[2] + " has a non-finite coordinate (" + pointer + " overflows a double)");
+    if (tokens.size() == 5 && tokens[0] == "curves" && (tokens[2] == "conormals" || tokens[2] == "conormals_right"))
+      return unusable_geometry("/curves/" + tokens[1] + "/" + tokens[2] + "/" + tokens[3],
+                               "co-normal is not a finite vector (" + pointer + " overflows a double)");
+    return invalid_job(pointer, "number is too large for a double");
+  }
+
+  std::vector<Frame> stack_;
+};
+
+json vec3_json(const Eigen::Vector3d& p) { return json::array({p.x(), p.y(), p.z()}); }
+
+}  // namespace
+
+const std::map<std::string, std::vector<std::string>>& job_object_fields() {
+  static const std::map<std::string, std::vector<std::string>> fields = {
+      {"", {"name", "mesh", "curves", "corners", "flow", "output"}},
+      {"/mesh", {"vertices", "faces", "obj"}},
+      {"/curves/*", {"vertices", "closed", "conormals", "conormals_right"}},
+      {"/flow",
+       {"type", "time_step", "max_steps", "tolerance", "stop", "quadrature_epsilon", "quadrature_level", "regularization"}},
+      {"/flow/regularization", {"enabled", "every", "time_step", "max_iterations"}},
+      {"/output", {"format", "surface", "level"}},
+  };
+  return fields;
+}
+
+Job parse_job(const nlohmann::json& body) {
+  JobReader reader;
+  Job job = reader.read(body);
+  if (reader.geometry()) throw ProblemError(*reader.geometry());
+  try {
+    (void)build_topology(job.mesh);
+  } catch (const InvalidInputError& e) {
+    throw ProblemError(unusable_geometry(e.pointer(), e.what()));
+  }
+  return job;
+}
+
+Job parse_job_text(std::string_view text) {
+  DomBuilder builder;
+  if (!json::sax_parse(text, &builder)) {
+    if (builder.problem) throw ProblemError(*builder.problem);
+    throw ProblemError(malformed_json("the body is not valid JSON"));
+  }
+  return parse_job(builder.root);
+}
+
+nlohmann::json job_to_json(const Job& job) {
+  const ControlMesh& mesh = job.mesh;
+  json vertices = json::array();
+  for (Eigen::Index i = 0; i < mesh.positions.rows(); ++i) vertices.push_back(vec3_json(mesh.positions.row(i).transpose()));
+  json faces = json::array();
+  for (const Face& face : mesh.faces) {
+    json f = json::array();
+    for (int k = 0; k < face.size(); ++k) f.push_back(face[k]);
+    faces.push_back(std::move(f));
+  }
+  json curves = json::array();
+  for (const FeatureCurve& curve : mesh.curves) {
+    json conormals = json::array(), conormals_right = json::array();
+    for (const auto& n : curve.conormals) conormals.push_back(vec3_json(n));
+    for (const auto& n : curve.conormals_right) conormals_right.push_back(vec3_json(n));
+    curves.push_back({{"vertices", curve.vertices},
+                      {"closed", curve.closed},
+                      {"conormals", std::move(conormals)},
+                      {"conormals_right", std::move(conormals_right)}});
+  }
+  const FlowOptions& flow = job.flow;
+  json flow_json = {
+      {"type", to_string(flow.type)},
+      {"time_step", flow.time_step},
+      {"max_steps", flow.max_steps},
+      {"tolerance", flow.tolerance},
+      {"stop", to_string(flow.stop)},
+      {"quadrature_epsilon", flow.quadrature_epsilon},
+      {"regularization",
+       {{"enabled", flow.regularization.enabled},
+        {"every", flow.regularization.every},
+        {"time_step", flow.regularization.time_step},
+        {"max_iterations", flow.regularization.max_iterations}}},
+  };
+  if (flow.quadrature_level) flow_json["quadrature_level"] = *flow.quadrature_level;
+  return {
+      {"name", job.name},
+      {"mesh", {{"vertices", std::move(vertices)}, {"faces", std::move(faces)}}},
+      {"curves", std::move(curves)},
+      {"corners", mesh.corners},
+      {"flow", std::move(flow_json)},
+      {"output",
+       {{"format", to_string(job.output.format)}, {"surface", to_string(job.output.surface)}, {"level", job.output.level}}},
+  };
+}
+
+std::string_view to_string(FlowType type) { return name_of(kFlowTypes, type); }
+std::string_view to_string(StopRule rule) { return name_of(kStopRules, rule); }
+std::string_view to_string(OutputFormat format) { return name_of(kFormats, format); }
+std::string_view to_string(SurfaceKind surface) { return name_of(kSurfaces, surface); }
+std::optional<FlowType> flow_type_from_string(std::string_view name) { return value_of(kFlowTypes, name); }
+std::optional<StopRule> stop_rule_from_string(std::string_view name) { return value_of(kStopRules, name); }
+std::optional<OutputFormat> output_format_from_string(std::string_view name) { return value_of(kFormats, name); }
+std::optional<SurfaceKind> surface_kind_from_string(std::string_view name) { return value_of(kSurfaces, name); }
+
+}  // namespace subflow

@@ -1,0 +1,42 @@
+#include "api/problem.h"
+
+#include <utility>
+
+namespace subflow {
+namespace {
+
+Problem make(int status, std::string_view slug, std::string title, std::string detail, std::string pointer) {
+  Problem p;
+  p.status = status;
+  p.type = std::string(kProblemTypeBase) + std::string(slug);
+  p.title = std::move(title);
+  p.detail = std::move(detail);
+  p.pointer = std::move(pointer);
+  return p;
+}
+
+}  // namespace
+
+nlohmann::json Problem::to_json() const {
+  nlohmann::json j = {{"type", type}, {"title", title}, {"status", status}, {"detail", detail}};
+  if (!pointer.empty()) j["pointer"] = pointer;
+  return j;
+}
+
+Problem malformed_json(std::string detail) { return make(400, "malformed-json", "Malformed JSON", std::move(detail), ""); }
+
+Problem invalid_job(std::string pointer, std::string detail) {
+  return make(400, "invalid-job", "Invalid job", std::move(detail), std::move(pointer));
+}
+
+Problem unusable_geometry(std::string pointer, std::string detail) {
+  return make(422, "unusable-geometry", "Unusable geometry", std::move(detail), std::move(pointer));
+}
+
+ProblemError::ProblemError(Problem problem) : problem_(std::move(problem)) {
+  what_ = problem_.title;
+  if (!problem_.pointer.empty()) what_ += " at " + problem_.pointer;
+  what_ += ": " + problem_.detail;
+}
+
+}  // namespace subflow

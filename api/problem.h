@@ -1,0 +1,58 @@
+#pragma once
+// RFC 9457 problem details (`application/problem+json`): the body of every error the service
+// returns (API.md "Job request", conventions). HTTP-agnostic: the server maps `status` onto the
+// response line, the command-line tool prints `detail`.
+
+#include <exception>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+namespace subflow {
+
+/// Prefix of every problem type URI; a type is this plus a slug ("invalid-job").
+inline constexpr std::string_view kProblemTypeBase = "https://subflow.dev/problems/";
+
+/// \brief One problem: what went wrong, and where in the request.
+///
+/// `pointer` is an RFC 6901 JSON pointer into the request body ("/mesh/faces/17"), empty when
+/// the problem is not about one field (e.g. malformed JSON). Serialised by to_json() as an
+/// RFC 9457 extension member, the convention of RFC 9457 §3's validation example.
+struct Problem {
+  int status = 500;
+  std::string type;    // absolute URI, kProblemTypeBase + slug
+  std::string title;   // short and fixed per type
+  std::string detail;  // this occurrence, for a human
+  std::string pointer;
+
+  /// {type, title, status, detail} and `pointer` when it is set (see proto-schemas/problem.schema.json).
+  nlohmann::json to_json() const;
+};
+
+// The problem types of the job format. Each helper fills type, title and status.
+
+/// 400: the body is not JSON at all. `detail` should name the byte position.
+Problem malformed_json(std::string detail);
+/// 400: well-formed JSON that violates proto-schemas/job.schema.json (unknown field, wrong
+/// type, value out of range, bad enum, missing or conflicting members).
+Problem invalid_job(std::string pointer, std::string detail);
+/// 422: a schema-valid job whose geometry cannot be used (index out of range, repeated vertex
+/// in a face, non-manifold edge, inconsistent orientation, non-finite coordinate, curve that is
+/// not a chain of mesh edges, co-normal count mismatch, ...).
+Problem unusable_geometry(std::string pointer, std::string detail);
+
+/// \brief A Problem thrown: what the API layer raises for any request it refuses.
+class ProblemError : public std::exception {
+ public:
+  explicit ProblemError(Problem problem);
+  const Problem& problem() const { return problem_; }
+  /// "<title> at <pointer>: <detail>" (pointer part only when set).
+  const char* what() const noexcept override { return what_.c_str(); }
+
+ private:
+  Problem problem_;
+  std::string what_;
+};
+
+}  // namespace subflow
