@@ -3,3 +3,4 @@ file(GLOB_RECURSE SUBFLOW_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURC
 add_library(subflow_engine STATIC ${SUBFLOW_ENGINE_SOURCES})
 target_include_directories(subflow_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(subflow_engine PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_definitions(subflow_engine PRIVATE SUBFLOW_VERSION="${PROJECT_VERSION}")

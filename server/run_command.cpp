@@ -1,0 +1,155 @@
+#include "server/run_command.h"
+
+#include <charconv>
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "api/job.h"
+#include "engine/core/errors.h"
+#include "engine/io/gltf.h"
+#include "engine/mesh/build_topology.h"
+#include "engine/subdivision/tessellation.h"
+
+namespace subflow {
+namespace {
+
+constexpr std::string_view kUsage =
+    "usage: subflow run JOB.json [-o OUT.(glb|gltf|obj)] [--level N] [--surface limit|control]\n"
+    "  Reads a design job (API.md, proto-schemas/job.schema.json), runs it and writes the surface.\n"
+    "  -o OUT         output file; its extension picks the format (default: the job's name and\n"
+    "                 output.format, in the current folder)\n"
+    "  --level N      limit tessellation depth 0..6 (default: the job's output.level)\n"
+    "  --surface S    limit (the exact limit surface) or control (the control mesh)\n";
+
+struct RunArguments {
+  std::string job_path, out_path;
+  std::optional<int> level;
+  std::optional<SurfaceKind> surface;
+};
+
+/// Parses the arguments; on error writes a message to err and returns nullopt.
+std::optional<RunArguments> parse_arguments(std::span<const std::string_view> args, std::ostream& err) {
+  RunArguments a;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view arg = args[i];
+    auto value = [&]() -> std::optional<std::string_view> {
+      if (i + 1 >= args.size()) {
+        err << "subflow run: " << arg << " needs a value\n";
+        return std::nullopt;
+      }
+      return args[++i];
+    };
+    if (arg == "-o" || arg == "--output") {
+      const auto v = value();
+      if (!v) return std::nullopt;
+      a.out_path = *v;
+    } else if (arg == "--level") {
+      const auto v = value();
+      if (!v) return std::nullopt;
+      int level = -1;
+      const auto [p, ec] = std::from_chars(v->data(), v->data() + v->size(), level);
+      if (ec != std::errc() || p != v->data() + v->size() || level < 0 || level > 6) {
+        err << "subflow run: --level takes a whole number from 0 to 6, not '" << *v << "'\n";
+        return std::nullopt;
+      }
+      a.level = level;
+    } else if (arg == "--surface") {
+      const auto v = value();
+      if (!v) return std::nullopt;
+      a.surface = surface_kind_from_string(*v);
+      if (!a.surface) {
+        err << "subflow run: --surface is limit or control, not '" << *v << "'\n";
+        return std::nullopt;
+      }
+    } else if (!arg.empty() && arg[0] == '-') {
+      err << "subflow run: unknown option " << arg << "\n" << kUsage;
+      return std::nullopt;
+    } else if (a.job_path.empty()) {
+      a.job_path = arg;
+    } else {
+      err << "subflow run: one job file only (got '" << a.job_path << "' and '" << arg << "')\n";
+      return std::nullopt;
+    }
+  }
+  if (a.job_path.empty()) {
+    err << kUsage;
+    return std::nullopt;
+  }
+  return a;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// A file name from the job's name: letters, digits, '-', '_' and '.' kept, others as '-'.
+std::string file_stem(const std::string& name) {
+  std::string stem;
+  for (char c : name) stem += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '-';
+  return stem.empty() ? "subflow-result" : stem;
+}
+
+}  // namespace
+
+int run_command(std::span<const std::string_view> args, std::ostream& out, std::ostream& err) {
+  const auto arguments = parse_arguments(args, err);
+  if (!arguments) return 2;
+  Job job;
+  try {
+    job = parse_job_text(read_file(arguments->job_path));
+  } catch (const ProblemError& e) {
+    err << "subflow run: " << arguments->job_path << ": " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    err << "subflow run: " << e.what() << "\n";
+    return 2;
+  }
+  if (arguments->level) job.output.level = *arguments->level;
+  if (arguments->surface) job.output.surface = *arguments->surface;
+  const std::string out_path = !arguments->out_path.empty()
+                                   ? arguments->out_path
+                                   : file_stem(job.name) + "." + extension(job.output.format);
+  try {
+    format_from_extension(out_path);  // refuse a bad extension before any work
+    if (job.flow.type != FlowType::None) {
+      err << "subflow run: flow.type '" << to_string(job.flow.type)
+          << "' is not available in this version; only 'none' (evaluate the limit surface) is\n";
+      return 3;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const Topology topology = build_topology(job.mesh);
+    const Tessellation surface = job.output.surface == SurfaceKind::Limit
+                                     ? limit_tessellation(topology, job.mesh.positions, job.output.level)
+                                     : control_tessellation(topology, job.mesh.positions);
+    nlohmann::json parameters = job_to_json(job);
+    parameters.erase("mesh");  // the control mesh is the input, not a parameter
+    GltfOptions options{job.name, {{"job", parameters}}};
+    write_surface_file(out_path, surface, options);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    out << "subflow: " << (job.output.surface == SurfaceKind::Limit ? "limit surface" : "control mesh");
+    if (job.output.surface == SurfaceKind::Limit) out << " at level " << job.output.level;
+    out << ": " << surface.num_vertices() << " vertices, " << surface.num_triangles() << " triangles, "
+        << surface.num_quads() << " quads (" << seconds << " s)\n";
+    out << "wrote " << out_path << "\n";
+    return 0;
+  } catch (const InvalidInputError& e) {
+    err << "subflow run: " << e.pointer() << ": " << e.what() << "\n";
+    return 3;
+  } catch (const std::invalid_argument& e) {
+    err << "subflow run: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    err << "subflow run: failed: " << e.what() << "\n";
+    return 4;
+  }
+}
+
+}  // namespace subflow
