@@ -1,7 +1,7 @@
 #pragma once
-// Row-by-row construction of a row-major sparse matrix, merging repeated columns within a row.
-// Stencils are built this way instead of from triplets or sparse products: each row has a few
-// dozen entries at most, so a linear merge is faster than any general sparse machinery.
+// Row-by-row construction of a row-major sparse matrix, summing repeated columns within a row.
+// Stencils are built this way instead of from triplets or sparse products: a row has a few
+// dozen entries at most, merged through a column-slot table in O(1) per entry.
 
 #include <Eigen/SparseCore>
 #include <algorithm>
@@ -12,7 +12,7 @@ namespace subflow {
 class SparseRowBuilder {
  public:
   /// `rows` is a capacity hint: the matrix has as many rows as were closed.
-  SparseRowBuilder(int rows, int cols, std::size_t expected_nonzeros = 0) : cols_(cols) {
+  SparseRowBuilder(int rows, int cols, std::size_t expected_nonzeros = 0) : cols_(cols), slot_(cols, -1) {
     outer_.reserve(rows + 1);
     outer_.push_back(0);
     inner_.reserve(expected_nonzeros);
@@ -21,8 +21,12 @@ class SparseRowBuilder {
 
   /// Adds w to entry (current row, col).
   void add(int col, double w) {
-    for (std::size_t k = row_start(); k < inner_.size(); ++k)
-      if (inner_[k] == col) { values_[k] += w; return; }
+    int& slot = slot_[col];
+    if (slot >= 0) {
+      values_[slot] += w;
+      return;
+    }
+    slot = static_cast<int>(inner_.size());
     inner_.push_back(col);
     values_.push_back(w);
   }
@@ -30,12 +34,19 @@ class SparseRowBuilder {
   /// Closes the current row (columns sorted) and starts the next one.
   void end_row() {
     const std::size_t s = row_start(), e = inner_.size();
-    // Insertion sort of the row by column: rows are short.
-    for (std::size_t i = s + 1; i < e; ++i)
-      for (std::size_t j = i; j > s && inner_[j - 1] > inner_[j]; --j) {
-        std::swap(inner_[j - 1], inner_[j]);
-        std::swap(values_[j - 1], values_[j]);
+    for (std::size_t i = s; i < e; ++i) slot_[inner_[i]] = -1;
+    // Insertion sort by column: a row holds a few dozen distinct columns at most.
+    for (std::size_t i = s + 1; i < e; ++i) {
+      const int c = inner_[i];
+      const double w = values_[i];
+      std::size_t j = i;
+      for (; j > s && inner_[j - 1] > c; --j) {
+        inner_[j] = inner_[j - 1];
+        values_[j] = values_[j - 1];
       }
+      inner_[j] = c;
+      values_[j] = w;
+    }
     outer_.push_back(static_cast<int>(e));
   }
 
@@ -43,14 +54,18 @@ class SparseRowBuilder {
 
   /// The finished matrix: one row per end_row() call.
   Eigen::SparseMatrix<double, Eigen::RowMajor> build() const {
-    const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> view(
-        rows_done(), cols_, static_cast<Eigen::Index>(inner_.size()), outer_.data(), inner_.data(), values_.data());
-    return view;
+    Eigen::SparseMatrix<double, Eigen::RowMajor> m(rows_done(), cols_);
+    m.resizeNonZeros(static_cast<Eigen::Index>(inner_.size()));
+    std::copy(outer_.begin(), outer_.end(), m.outerIndexPtr());
+    std::copy(inner_.begin(), inner_.end(), m.innerIndexPtr());
+    std::copy(values_.begin(), values_.end(), m.valuePtr());
+    return m;
   }
 
  private:
   std::size_t row_start() const { return static_cast<std::size_t>(outer_.back()); }
   int cols_;
+  std::vector<int> slot_;  // position of a column in the open row, or -1
   std::vector<int> outer_, inner_;
   std::vector<double> values_;
 };

@@ -148,9 +148,19 @@ std::vector<int> quads_of(const Topology& t, std::span<const int> sector) {
   return q;
 }
 
+/// The ring of vertex_ring() without the local matrix, into a reused buffer.
+void ring_of(const Topology& t, int v, std::span<const int> sector, bool closed, std::vector<int>& ring) {
+  ring.clear();
+  ring.push_back(v);
+  for (int h : sector) ring.push_back(t.target(h));
+  if (!closed) ring.push_back(t.origin(t.prev(sector.back())));
+  for (int h : sector)
+    if (t.face_size(t.face_of(h)) == 4) ring.push_back(t.target(t.next(h)));
+}
+
 }  // namespace
 
-VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed, bool with_matrix) {
+VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed) {
   const int num_faces = static_cast<int>(sector.size());
   VertexRing r;
   r.closed = closed;
@@ -172,7 +182,6 @@ VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bo
     }
     if (r.closed && t.edge_sharp(t.edge_of(h))) tags.edges.emplace_back(0, a);  // a dart's spoke
   }
-  if (!with_matrix) return r;
   const int m = static_cast<int>(r.ring.size());
   const Topology local = Topology::build(m, fan, tags);
   const SubdivisionStep step = subdivide(local);
@@ -197,7 +206,7 @@ LimitMasks limit_masks(const Topology& t) {
   SparseRowBuilder tan1(t.num_halfedges(), V, 8 * static_cast<std::size_t>(V));  // at most one sector per corner
   SparseRowBuilder tan2(t.num_halfedges(), V, 8 * static_cast<std::size_t>(V));
   std::unordered_map<std::string, RingMasks> cache;  // by configuration signature
-  std::vector<int> sector, starts;
+  std::vector<int> sector, starts, ring;
   std::string key;
 
   for (int v = 0; v < V; ++v) {
@@ -227,8 +236,9 @@ LimitMasks limit_masks(const Topology& t) {
         if (t.edge_sharp(t.edge_of(h))) key += '!';
       }
       auto it = cache.find(key);
-      const VertexRing ring = vertex_ring(t, v, sector, closed, /*with_matrix=*/it == cache.end());
+      ring_of(t, v, sector, closed, ring);
       if (it == cache.end()) {
+        const VertexRing ring = vertex_ring(t, v, sector, closed);
         const std::vector<int> quads = quads_of(t, sector);
         RingMasks rm;
         if (closed && kind != VertexKind::Corner) rm = smooth_masks(ring, quads);
@@ -245,10 +255,10 @@ LimitMasks limit_masks(const Topology& t) {
       masks.sector_vertex.push_back(v);
       masks.sector_is_corner.push_back(rm.corner);
       for (int h : sector) masks.halfedge_sector[h] = sid;
-      for (std::size_t i = 0; i < ring.ring.size(); ++i) {
-        if (s == 0 && rm.position(i) != 0) pos.add(ring.ring[i], rm.position(i));
-        if (rm.tangent1(i) != 0) tan1.add(ring.ring[i], rm.tangent1(i));
-        if (rm.tangent2(i) != 0) tan2.add(ring.ring[i], rm.tangent2(i));
+      for (std::size_t i = 0; i < ring.size(); ++i) {
+        if (s == 0 && rm.position(i) != 0) pos.add(ring[i], rm.position(i));
+        if (rm.tangent1(i) != 0) tan1.add(ring[i], rm.tangent1(i));
+        if (rm.tangent2(i) != 0) tan2.add(ring[i], rm.tangent2(i));
       }
       tan1.end_row();
       tan2.end_row();

@@ -47,7 +47,6 @@ struct VertexRing {
 };
 /// `sector` lists the outgoing half-edges of v counter-clockwise: all of them for a smooth or
 /// dart vertex (closed = true), or those of one sector between two sharp edges.
-/// Without `with_matrix` only the ring is listed (cheap); the local matrix is left empty.
-VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed, bool with_matrix = true);
+VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed);
 
 }  // namespace subflow
