@@ -17,6 +17,7 @@ namespace {
 /// Masks on a ring, in ring order.
 struct RingMasks {
   Eigen::VectorXd position, tangent1, tangent2;
+  Eigen::VectorXd cross;  // corners with 2+ faces: the sector's cross tangent (else empty)
   bool corner = false;
 };
 
@@ -160,7 +161,7 @@ void ring_of(const Topology& t, int v, std::span<const int> sector, bool closed,
 
 }  // namespace
 
-VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed) {
+VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed, bool corner) {
   const int num_faces = static_cast<int>(sector.size());
   VertexRing r;
   r.closed = closed;
@@ -183,6 +184,7 @@ VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bo
     if (r.closed && t.edge_sharp(t.edge_of(h))) tags.edges.emplace_back(0, a);  // a dart's spoke
   }
   const int m = static_cast<int>(r.ring.size());
+  if (corner) tags.corners.push_back(0);
   const Topology local = Topology::build(m, fan, tags);
   const SubdivisionStep step = subdivide(local);
   // Child ring in the same order: the vertex, its spoke edge points, its quads' face points.
@@ -205,6 +207,7 @@ LimitMasks limit_masks(const Topology& t) {
   SparseRowBuilder pos(V, V, 8 * static_cast<std::size_t>(V));
   SparseRowBuilder tan1(t.num_halfedges(), V, 8 * static_cast<std::size_t>(V));  // at most one sector per corner
   SparseRowBuilder tan2(t.num_halfedges(), V, 8 * static_cast<std::size_t>(V));
+  SparseRowBuilder cross(t.num_halfedges(), V);
   std::unordered_map<std::string, RingMasks> cache;  // by configuration signature
   std::vector<int> sector, starts, ring;
   std::string key;
@@ -246,8 +249,15 @@ LimitMasks limit_masks(const Topology& t) {
           rm = smooth_masks(ring, quads);
           rm.position = Eigen::VectorXd::Zero(ring.ring.size());
           rm.position(0) = 1;
-        } else if (kind == VertexKind::Corner || sector.size() == 1) rm = corner_masks(ring, kind == VertexKind::Corner);
-        else rm = crease_masks(ring, quads);
+        } else if (kind == VertexKind::Corner || sector.size() == 1) {
+          rm = corner_masks(ring, kind == VertexKind::Corner);
+          // Where the two sharp edges are (nearly) collinear their cross product says nothing;
+          // the cross tangent of the sector, as for a crease, takes over (limit_normals).
+          if (sector.size() > 1)
+            rm.cross = crease_masks(kind == VertexKind::Corner ? vertex_ring(t, v, sector, closed, true) : ring, quads).tangent2;
+        } else {
+          rm = crease_masks(ring, quads);
+        }
         it = cache.emplace(key, std::move(rm)).first;
       }
       const RingMasks& rm = it->second;
@@ -259,15 +269,18 @@ LimitMasks limit_masks(const Topology& t) {
         if (s == 0 && rm.position(i) != 0) pos.add(ring[i], rm.position(i));
         if (rm.tangent1(i) != 0) tan1.add(ring[i], rm.tangent1(i));
         if (rm.tangent2(i) != 0) tan2.add(ring[i], rm.tangent2(i));
+        if (rm.cross.size() && rm.cross(i) != 0) cross.add(ring[i], rm.cross(i));
       }
       tan1.end_row();
       tan2.end_row();
+      cross.end_row();
     }
     pos.end_row();
   }
   masks.position = pos.build();
   masks.tangent1 = tan1.build();
   masks.tangent2 = tan2.build();
+  masks.corner_cross = cross.build();
   return masks;
 }
 
@@ -283,9 +296,17 @@ Points limit_normals(const LimitMasks& masks, const Topology& t, const Points& X
     const Eigen::Vector3d p = X.row(t.origin(h)), a = X.row(t.target(h)), b = X.row(t.origin(t.prev(h)));
     control[s] += (a - p).cross(b - p);
   }
+  const Points TC = masks.corner_cross * X;
   for (int s = 0; s < masks.num_sectors(); ++s) {
-    Eigen::Vector3d n = Eigen::Vector3d(T1.row(s)).cross(Eigen::Vector3d(T2.row(s)));
-    if (masks.sector_is_corner[s] && n.dot(control[s]) < 0) n = -n;
+    const Eigen::Vector3d t1 = T1.row(s), t2 = T2.row(s);
+    Eigen::Vector3d n = t1.cross(t2);
+    if (masks.sector_is_corner[s]) {
+      // Sharp edges less than ~3 degrees from collinear: the edge along the curve and the
+      // sector's cross tangent (oriented into the sector) span the tangent plane instead.
+      const Eigen::Vector3d tc = TC.row(s);
+      if (n.norm() < 0.05 * t1.norm() * t2.norm() && tc.squaredNorm() > 0) n = t1.cross(tc);
+      else if (n.dot(control[s]) < 0) n = -n;
+    }
     const double len = n.norm();
     N.row(s) = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
   }

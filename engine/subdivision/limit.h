@@ -26,6 +26,9 @@ struct LimitMasks {
   std::vector<int> sector_vertex;      // #sectors: the vertex of each sector
   std::vector<int> halfedge_sector;    // #half-edges: the sector holding that face corner
   std::vector<char> sector_is_corner;  // tangents along the two sharp edges: sign from geometry
+  /// #sectors by #V: for corner sectors of 2+ faces, the sector's cross tangent (used where
+  /// the two sharp edges are nearly collinear); empty rows elsewhere.
+  SparseMatrix corner_cross;
 
   int num_sectors() const { return static_cast<int>(sector_vertex.size()); }
 };
@@ -47,6 +50,7 @@ struct VertexRing {
 };
 /// `sector` lists the outgoing half-edges of v counter-clockwise: all of them for a smooth or
 /// dart vertex (closed = true), or those of one sector between two sharp edges.
-VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed);
+/// `corner` tags v as a corner in the fan (interpolated).
+VertexRing vertex_ring(const Topology& t, int v, std::span<const int> sector, bool closed, bool corner = false);
 
 }  // namespace subflow
