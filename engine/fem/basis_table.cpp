@@ -45,7 +45,6 @@ class NeighbourhoodBuilder {
         if (std::find(seen_faces_.begin(), seen_faces_.end(), t_.face_of(h)) == seen_faces_.end()) add_face(t_.face_of(h), h, n);
       }
     }
-    split_nonmanifold(n);
     for (int v : n.global) local_[v] = -1;
     // Key: faces, sharp edges, listed corners, all in local numbering.
     for (const Face& face : n.faces) {
@@ -83,47 +82,51 @@ class NeighbourhoodBuilder {
     n.faces.push_back(face);
   }
 
-  /// An outer vertex can be touched by faces of the neighbourhood that do not connect around
-  /// it; it then gets one local copy per fan (its own rule never reaches the face's cells).
-  static void split_nonmanifold(Neighbourhood& n) {
-    const int V = static_cast<int>(n.global.size());
-    std::vector<std::vector<std::pair<int, int>>> corners(V);  // (face, corner) per vertex
-    for (int f = 0; f < static_cast<int>(n.faces.size()); ++f)
-      for (int i = 0; i < n.faces[f].size(); ++i) corners[n.faces[f][i]].emplace_back(f, i);
-    for (int v = 0; v < V; ++v) {
-      auto& cs = corners[v];
-      if (cs.size() < 2) continue;
-      // Union-find over the corners of v: two corners join when their faces share an edge at v.
-      std::vector<int> parent(cs.size());
-      for (std::size_t i = 0; i < cs.size(); ++i) parent[i] = static_cast<int>(i);
-      auto find = [&](int x) { while (parent[x] != x) x = parent[x] = parent[parent[x]]; return x; };
-      auto neighbours = [&](std::pair<int, int> c) {
-        const Face& f = n.faces[c.first];
-        return std::pair{f[(c.second + 1) % f.size()], f[(c.second + f.size() - 1) % f.size()]};
-      };
-      for (std::size_t i = 0; i < cs.size(); ++i)
-        for (std::size_t j = i + 1; j < cs.size(); ++j) {
-          auto [a1, b1] = neighbours(cs[i]);
-          auto [a2, b2] = neighbours(cs[j]);
-          if (a1 == b2 || b1 == a2 || a1 == a2 || b1 == b2) parent[find(static_cast<int>(i))] = find(static_cast<int>(j));
-        }
-      std::vector<int> copy_of_root(cs.size(), -1);
-      for (std::size_t i = 0; i < cs.size(); ++i) {
-        const int r = find(static_cast<int>(i));
-        if (r == find(0)) continue;
-        if (copy_of_root[r] < 0) {
-          copy_of_root[r] = static_cast<int>(n.global.size());
-          n.global.push_back(n.global[v]);
-        }
-        n.faces[cs[i].first].v[cs[i].second] = copy_of_root[r];
-      }
-    }
-  }
-
   const Topology& t_;
   std::vector<int> local_;
   std::vector<int> seen_faces_;
 };
+
+/// An outer vertex can be touched by faces of the neighbourhood that do not connect around
+/// it; it then gets one local copy per fan (its own rule never reaches the face's cells).
+/// Returns, for every local vertex after the split, the vertex it copies.
+std::vector<int> split_nonmanifold(std::vector<Face>& faces, int num_vertices) {
+  const int V = num_vertices;
+  std::vector<int> original(V);
+  for (int v = 0; v < V; ++v) original[v] = v;
+  std::vector<std::vector<std::pair<int, int>>> corners(V);  // (face, corner) per vertex
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    for (int i = 0; i < faces[f].size(); ++i) corners[faces[f][i]].emplace_back(f, i);
+  for (int v = 0; v < V; ++v) {
+    auto& cs = corners[v];
+    if (cs.size() < 2) continue;
+    // Union-find over the corners of v: two corners join when their faces share an edge at v.
+    std::vector<int> parent(cs.size());
+    for (std::size_t i = 0; i < cs.size(); ++i) parent[i] = static_cast<int>(i);
+    auto find = [&](int x) { while (parent[x] != x) x = parent[x] = parent[parent[x]]; return x; };
+    auto neighbours = [&](std::pair<int, int> c) {
+      const Face& f = faces[c.first];
+      return std::pair{f[(c.second + 1) % f.size()], f[(c.second + f.size() - 1) % f.size()]};
+    };
+    for (std::size_t i = 0; i < cs.size(); ++i)
+      for (std::size_t j = i + 1; j < cs.size(); ++j) {
+        auto [a1, b1] = neighbours(cs[i]);
+        auto [a2, b2] = neighbours(cs[j]);
+        if (a1 == b2 || b1 == a2 || a1 == a2 || b1 == b2) parent[find(static_cast<int>(i))] = find(static_cast<int>(j));
+      }
+    std::vector<int> copy_of_root(cs.size(), -1);
+    for (std::size_t i = 0; i < cs.size(); ++i) {
+      const int r = find(static_cast<int>(i));
+      if (r == find(0)) continue;
+      if (copy_of_root[r] < 0) {
+        copy_of_root[r] = static_cast<int>(original.size());
+        original.push_back(v);
+      }
+      faces[cs[i].first].v[cs[i].second] = copy_of_root[r];
+    }
+  }
+  return original;
+}
 
 /// Basis weights of the local level-k vertices at the knots of local face 0.
 struct LocalKnots {
@@ -143,7 +146,17 @@ void add_patch(const Basis& b, const std::array<int, N>& points, const SparseMat
 
 LocalKnots evaluate_local(const Neighbourhood& nb) {
   const int n = static_cast<int>(nb.global.size());
-  Topology level = Topology::build(n, nb.faces, nb.tags);
+  std::vector<Face> faces = nb.faces;
+  const std::vector<int> original = split_nonmanifold(faces, n);
+  const int n_split = static_cast<int>(original.size());
+  SharpTags tags = nb.tags;
+  if (n_split > n) {  // tags at split (outer) vertices cannot matter: drop them
+    std::vector<char> split(n, 0);
+    for (int c = n; c < n_split; ++c) split[original[c]] = 1;
+    std::erase_if(tags.edges, [&](auto e) { return split[e.first] || split[e.second]; });
+    std::erase_if(tags.corners, [&](int c) { return split[c] != 0; });
+  }
+  Topology level = Topology::build(n_split, std::move(faces), tags);
   SparseMatrix C;  // level-3 local vertices in terms of level-k local vertices
   for (int l = 0; l < 3; ++l) {
     SubdivisionStep step = subdivide(level);
@@ -156,17 +169,20 @@ LocalKnots evaluate_local(const Neighbourhood& nb) {
   for (const QuadraturePoint& q : size == 4 ? quad_rule() : triangle_rule()) {
     const KnotCell cell = locate_knot(size, q.u, q.v);
     const int face = cell.cell_face(0);
-    std::vector<double> w(kNumDerivatives * n, 0.0);
+    std::vector<double> w(kNumDerivatives * n_split, 0.0);
     if (size == 4) {
       const auto points = quad_patch_points(level, face);
       if (!points) throw NumericalError("a quadrature knot's cell is not a regular quad (seed Lemma 1)");
-      add_patch(eval_bspline(cell.s, cell.t), *points, C, w, n);
+      add_patch(eval_bspline(cell.s, cell.t), *points, C, w, n_split);
     } else {
       const auto points = triangle_patch_points(level, face);
       if (!points) throw NumericalError("a quadrature knot's cell is not a regular triangle (seed Lemma 1)");
-      add_patch(eval_box_spline(cell.s, cell.t), *points, C, w, n);
+      add_patch(eval_box_spline(cell.s, cell.t), *points, C, w, n_split);
     }
-    out.w.push_back(std::move(w));
+    std::vector<double> folded(kNumDerivatives * n, 0.0);  // copies back onto their vertex
+    for (int d = 0; d < kNumDerivatives; ++d)
+      for (int j = 0; j < n_split; ++j) folded[d * n + original[j]] += w[d * n_split + j];
+    out.w.push_back(std::move(folded));
     out.weight.push_back(q.weight * 64);  // the cell is 1/64 of the face in parameter area
   }
   return out;
@@ -200,51 +216,57 @@ BasisTable build_basis_table(const Topology& t0, int k) {
   Neighbourhood nb;
   std::unordered_map<std::string, LocalKnots> cache;
   const int faces_per_element = 1 << (2 * k);
-  // Per element: sparse knot weights over M(0) through a slot table, then dense blocks.
+  const int knots_per_element = 4 * faces_per_element;
+  const int block = knots_per_element * kNumDerivatives;  // one support vertex's values
+  // Per element: knot weights over M(0) accumulated through a slot table into `acc`, laid out
+  // [support slot][knot][derivative] so that a new support vertex appends one block.
   std::vector<int> slot(V0, -1), element_support;
-  std::vector<std::vector<double>> knot_w;  // per knot of the element: kNumDerivatives x support
+  std::vector<double> acc;
   for (int e = 0; e < t0.num_faces(); ++e) {
     element_support.clear();
-    knot_w.clear();
+    acc.clear();
+    auto slot_of = [&](int i) {
+      if (slot[i] < 0) {
+        slot[i] = static_cast<int>(element_support.size());
+        element_support.push_back(i);
+        acc.resize(acc.size() + block, 0.0);
+      }
+      return slot[i];
+    };
     for (int sub = 0; sub < faces_per_element; ++sub) {
       const int f = e * faces_per_element + sub;
       builder.build(f, nb);
       auto it = cache.find(nb.key);
       if (it == cache.end()) it = cache.emplace(nb.key, evaluate_local(nb)).first;
       const LocalKnots& local = it->second;
-      for (std::size_t q = 0; q < local.w.size(); ++q) {
-        std::vector<double> w;  // grows with the element's support
-        auto add = [&](int i, int d, double x) {
-          if (slot[i] < 0) {
-            slot[i] = static_cast<int>(element_support.size());
-            element_support.push_back(i);
-          }
-          const std::size_t need = static_cast<std::size_t>(slot[i] + 1) * kNumDerivatives;
-          if (w.size() < need) w.resize(need, 0.0);
-          w[slot[i] * kNumDerivatives + d] += x;
+      const int nq = static_cast<int>(local.w.size()), n = local.num_local;
+      for (int j = 0; j < n; ++j) {
+        double wj[4][kNumDerivatives];  // this local vertex's weights at the face's knots
+        bool any = false;
+        for (int q = 0; q < nq; ++q)
+          for (int d = 0; d < kNumDerivatives; ++d) any |= (wj[q][d] = local.w[q][d * n + j]) != 0;
+        if (!any) continue;
+        auto scatter = [&](int i, double x) {
+          const std::size_t a = static_cast<std::size_t>(slot_of(i));  // may grow acc: before data()
+          double* out = acc.data() + a * block + (sub * 4) * kNumDerivatives;
+          for (int q = 0; q < nq; ++q)
+            for (int d = 0; d < kNumDerivatives; ++d) out[q * kNumDerivatives + d] += x * wj[q][d];
         };
-        for (int j = 0; j < local.num_local; ++j) {
-          const int g = nb.global[j];
-          for (int d = 0; d < kNumDerivatives; ++d) {
-            const double x = local.w[q][d * local.num_local + j];
-            if (x == 0) continue;
-            if (k == 0) add(g, d, x);
-            else
-              for (SparseMatrix::InnerIterator s(S, g); s; ++s) add(static_cast<int>(s.col()), d, x * s.value());
-          }
-        }
-        knot_w.push_back(std::move(w));
+        if (k == 0) scatter(nb.global[j], 1.0);
+        else
+          for (SparseMatrix::InnerIterator s(S, nb.global[j]); s; ++s) scatter(static_cast<int>(s.col()), s.value());
+      }
+      for (int q = 0; q < nq; ++q) {
         table.weight.push_back(local.weight[q]);
         table.knot_face.push_back(f);
       }
     }
-    // Dense blocks: kNumDerivatives rows of support values per knot.
+    // Dense blocks per knot: kNumDerivatives rows of support values.
     const int ns = static_cast<int>(element_support.size());
-    for (auto& w : knot_w) {
+    for (int q = 0; q < knots_per_element; ++q) {
       table.values_first.push_back(table.values.size());
-      w.resize(static_cast<std::size_t>(ns) * kNumDerivatives, 0.0);
       for (int d = 0; d < kNumDerivatives; ++d)
-        for (int a = 0; a < ns; ++a) table.values.push_back(w[a * kNumDerivatives + d]);
+        for (int a = 0; a < ns; ++a) table.values.push_back(acc[static_cast<std::size_t>(a) * block + q * kNumDerivatives + d]);
     }
     for (int v : element_support) slot[v] = -1;
     table.support.insert(table.support.end(), element_support.begin(), element_support.end());
