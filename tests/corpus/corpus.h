@@ -27,6 +27,19 @@ std::vector<NamedMesh> pure_quads();
 std::vector<NamedMesh> pure_triangles();
 std::vector<NamedMesh> hybrids();
 
+// --- Minimal-surface test cases -------------------------------------------------------------
+/// An open tube between two coaxial circles of radius R at z = -h and z = +h, with `around`
+/// vertices per ring and `along` bands. hybrid: one half of the tube (by angle) quads, the
+/// other half triangles, meeting along two lines of regular 2-quad + 3-triangle vertices;
+/// else all quads.
+/// The two boundary rings are scaled so that the mean radius of their limit B-spline curves
+/// is R; the interior starts on the cylinder of radius R.
+ControlMesh catenoid_tube(int around, int along, double R, double h, bool hybrid);
+/// c with c cosh(h/c) = R on the stable (larger c) branch, and the catenoid's area
+/// pi c (2h + c sinh(2h/c)).
+double catenoid_parameter(double R, double h);
+double catenoid_area(double R, double h);
+
 /// A mesh of the corpus by name; throws std::out_of_range if none has it.
 ControlMesh by_name(const std::string& name);
 

@@ -1,0 +1,44 @@
+#include "engine/fem/knot_geometry.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <string>
+
+#include "engine/core/errors.h"
+
+namespace subflow {
+
+void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vector<KnotGeometry>& out) {
+  out.resize(table.num_knots());
+  for (int e = 0; e < table.num_elements; ++e) {
+    const int n = table.support_size(e);
+    const int* support = table.element_support(e);
+    for (int q = table.knot_first[e]; q < table.knot_first[e + 1]; ++q) {
+      Eigen::Vector3d d[kNumDerivatives];
+      for (int k = 0; k < kNumDerivatives; ++k) {
+        d[k].setZero();
+        const double* b = table.basis(q, e, k);
+        for (int a = 0; a < n; ++a) d[k] += b[a] * X.row(support[a]).transpose();
+      }
+      KnotGeometry& G = out[q];
+      G.x = d[kValue];
+      G.xs = d[kDs];
+      G.xt = d[kDt];
+      const double g11 = G.xs.dot(G.xs), g12 = G.xs.dot(G.xt), g22 = G.xt.dot(G.xt);
+      const double g = g11 * g22 - g12 * g12;
+      if (!(g > 1e-300) || !std::isfinite(g))
+        throw NumericalError("degenerate surface metric at knot " + std::to_string(q) + " (the surface has folded or collapsed)");
+      G.sqrt_g = std::sqrt(g);
+      G.n = G.xs.cross(G.xt) / G.sqrt_g;
+      G.inv11 = g22 / g;
+      G.inv12 = -g12 / g;
+      G.inv22 = g11 / g;
+      const double b11 = d[kDss].dot(G.n), b12 = d[kDst].dot(G.n), b22 = d[kDtt].dot(G.n);
+      G.H = (g22 * b11 - 2 * g12 * b12 + g11 * b22) / (2 * g);
+      G.K = (b11 * b22 - b12 * b12) / g;
+      G.dA = table.weight[q] * G.sqrt_g;
+    }
+  }
+}
+
+}  // namespace subflow

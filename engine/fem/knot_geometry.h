@@ -1,0 +1,29 @@
+#pragma once
+// Differential geometry of the limit surface at the Gaussian knots (ENGINE.md §5), recomputed
+// after every move of the control points. Parameters are each knot's cell parameters (s, t);
+// every quantity used by the weak forms (dA, G^-1 gradients, n, H, K) is independent of that
+// choice.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "engine/fem/basis_table.h"
+#include "engine/mesh/control_mesh.h"
+
+namespace subflow {
+
+struct KnotGeometry {
+  Eigen::Vector3d x, xs, xt;  // position and tangents
+  Eigen::Vector3d n;          // unit normal x_s × x_t / |x_s × x_t|
+  double sqrt_g;              // area element in cell parameters
+  double inv11, inv12, inv22; // inverse metric G^-1
+  double H, K;                // mean curvature (k1 + k2)/2 and Gaussian curvature
+  double dA;                  // quadrature weight × sqrt_g: this knot's share of the area
+};
+
+/// Geometry at every knot of `table` for control points X (#V(0) by 3). `out` is resized once
+/// and reused across steps. Throws NumericalError if a knot's metric is degenerate or not
+/// finite (a folded or collapsed surface).
+void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vector<KnotGeometry>& out);
+
+}  // namespace subflow

@@ -1,0 +1,193 @@
+#include "engine/flow/flow_run.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "engine/core/errors.h"
+#include "engine/fem/knot_geometry.h"
+#include "engine/fem/quadrature.h"
+#include "engine/flow/regularization.h"
+
+namespace subflow {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// The energy whose decrease the stop rule watches (ENGINE.md §6).
+double flow_energy(const FlowOptions& o, const SurfaceMetrics& m) {
+  return o.type == FlowType::Willmore ? m.willmore_energy : m.area;
+}
+
+StepMetrics metrics_row(int step, double time, double tau, const SurfaceMetrics& m) {
+  StepMetrics r;
+  r.step = step;
+  r.time = time;
+  r.time_step = tau;
+  r.area = m.area;
+  r.willmore_energy = m.willmore_energy;
+  r.max_abs_mean_curvature = m.max_abs_mean_curvature;
+  r.volume = m.volume;
+  r.quadrature_level = m.quadrature_level;
+  return r;
+}
+
+}  // namespace
+
+std::string_view to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::Converged: return "converged";
+    case StopReason::MaxSteps: return "max_steps";
+    case StopReason::Cancelled: return "cancelled";
+    case StopReason::Diverged: return "diverged";
+    case StopReason::TimeLimit: return "time_limit";
+    case StopReason::Collapsed: return "collapsed";
+  }
+  return "unknown";
+}
+
+FlowTopology build_flow_topology(const Topology& t, int k) {
+  FlowTopology ft;
+  ft.level = k;
+  ft.basis = build_basis_table(t, k);
+  ft.mcf = build_mcf_pattern(t, ft.basis);
+  return ft;
+}
+
+int flow_quadrature_level(const Topology& t, const Points& X0, const FlowOptions& options) {
+  if (options.quadrature_level) {
+    if (*options.quadrature_level > kMaxQuadratureLevel)
+      throw InvalidInputError("/flow/quadrature_level", "quadrature_level is at most " + std::to_string(kMaxQuadratureLevel));
+    return std::max(1, *options.quadrature_level);  // k = 0 collapses flows (ENGINE.md §4, §11)
+  }
+  return quadrature_level_for(t, X0, options.quadrature_epsilon, 1);
+}
+
+FlowResult run_flow(const Topology& t, const Points& X0, const FlowOptions& options, const FlowContext& context) {
+  if (options.type == FlowType::Willmore)
+    throw InvalidInputError("/flow/type", "the Willmore flow is not available in this version");
+  FlowResult result;
+  result.X = X0;
+  const int k = options.type == FlowType::None ? 0 : flow_quadrature_level(t, X0, options);
+  result.quadrature_level = k;
+  const bool closed = is_closed(t);
+  const double tau = options.time_step;
+
+  std::shared_ptr<const FlowTopology> topo =
+      context.topology_provider ? context.topology_provider(t, k) : std::make_shared<const FlowTopology>(build_flow_topology(t, k));
+  std::vector<KnotGeometry> geometry;
+  auto report = [&](const StepMetrics& row) {
+    result.history.push_back(row);
+    if (context.observer) context.observer(row);
+  };
+  auto finish = [&](StopReason why, std::string message) {
+    result.stop = why;
+    result.message = std::move(message);
+  };
+
+  Points& X = result.X;
+  SurfaceMetrics current;
+  try {
+    evaluate_knot_geometry(topo->basis, X, geometry);
+    current = surface_metrics(topo->basis, geometry, closed);
+  } catch (const NumericalError& e) {
+    finish(StopReason::Diverged, std::string("the initial surface is degenerate: ") + e.what());
+    return result;
+  }
+  report(metrics_row(0, 0, tau, current));
+  const double initial_energy = flow_energy(options, current), initial_area = current.area;
+
+  if (options.type == FlowType::None) {
+    finish(StopReason::Converged, "no flow: the limit surface of the input");
+  } else {
+    McfStepper stepper(topo->basis, topo->mcf);
+    std::optional<Regularizer> regularizer;
+    if (options.regularization.enabled) regularizer.emplace(t, fixed_vertices(t));
+    finish(StopReason::MaxSteps, "reached max_steps = " + std::to_string(options.max_steps));
+    Points previous;
+    for (int step = 1; step <= options.max_steps; ++step) {
+      if (context.cancel && context.cancel->load()) {
+        finish(StopReason::Cancelled, "cancelled after " + std::to_string(step - 1) + " steps");
+        break;
+      }
+      if (context.deadline && Clock::now() > *context.deadline) {
+        finish(StopReason::TimeLimit, "time limit reached after " + std::to_string(step - 1) + " steps");
+        break;
+      }
+      const auto start = Clock::now();
+      StepMetrics row;
+      previous = X;
+      try {
+        stepper.assemble(geometry, X, tau);
+        row.seconds_assemble = seconds_since(start);
+        const auto solve_start = Clock::now();
+        const SolveReport solve = stepper.solve(X);
+        row.seconds_solve = seconds_since(solve_start);
+        row.solver_iterations = solve.iterations;
+        row.solver_residual = solve.residual;
+        if (regularizer && step % options.regularization.every == 0) {
+          const auto reg_start = Clock::now();
+          regularizer->run(X, options.regularization);
+          row.seconds_regularize = seconds_since(reg_start);
+        }
+        evaluate_knot_geometry(topo->basis, X, geometry);
+      } catch (const NumericalError& e) {
+        X = previous;
+        finish(StopReason::Diverged, std::string("step ") + std::to_string(step) + ": " + e.what());
+        break;
+      }
+      const SurfaceMetrics next = surface_metrics(topo->basis, geometry, closed);
+      const StepMetrics m = metrics_row(step, step * tau, tau, next);
+      row.step = m.step;
+      row.time = m.time;
+      row.time_step = tau;
+      row.area = m.area;
+      row.willmore_energy = m.willmore_energy;
+      row.max_abs_mean_curvature = m.max_abs_mean_curvature;
+      row.volume = m.volume;
+      row.quadrature_level = k;
+      row.max_displacement = (X - previous).rowwise().norm().maxCoeff();
+      row.seconds_step = seconds_since(start);
+      report(row);
+
+      const double E0 = flow_energy(options, current), E1 = flow_energy(options, next);
+      current = next;
+      if (!std::isfinite(E1) || E1 > 1e3 * std::max(initial_energy, 1e-300)) {
+        finish(StopReason::Diverged, "energy grew from " + std::to_string(initial_energy) + " to " + std::to_string(E1));
+        break;
+      }
+      if (closed && next.area < 1e-6 * initial_area) {
+        finish(StopReason::Collapsed, "the surface collapsed: area " + std::to_string(next.area) + " after " +
+                                          std::to_string(step) + " steps (closed surfaces shrink to a point under mean curvature flow)");
+        break;
+      }
+      const bool stop = options.stop == StopRule::Energy
+                            ? (E0 - E1) / (tau * std::max(E1, 1e-12 * initial_energy)) < options.tolerance
+                            : row.max_displacement < options.tolerance * tau;
+      if (stop) {
+        std::ostringstream msg;
+        msg << "converged after " << step << " steps ("
+            << (options.stop == StopRule::Energy ? "relative energy decrease per unit time" : "max displacement / time step")
+            << " below " << options.tolerance << ")";
+        finish(StopReason::Converged, msg.str());
+        break;
+      }
+    }
+  }
+
+  // Final figures one quadrature level finer (ENGINE.md §8).
+  try {
+    const BasisTable finer = build_basis_table(t, k + 1);
+    std::vector<KnotGeometry> g;
+    evaluate_knot_geometry(finer, X, g);
+    result.final_metrics = surface_metrics(finer, g, closed);
+    StepMetrics last = metrics_row(result.history.back().step, result.history.back().time, tau, result.final_metrics);
+    report(last);
+  } catch (const NumericalError& e) {
+    if (result.stop != StopReason::Diverged && result.stop != StopReason::Collapsed)
+      finish(StopReason::Diverged, std::string("the final surface is degenerate: ") + e.what());
+  }
+  return result;
+}
+
+}  // namespace subflow
