@@ -50,5 +50,50 @@ def hybrid_saddle(n=8):
     }
 
 
+def bspline_mean_radius(n, samples=2000):
+    """Mean distance from the axis of the periodic cubic B-spline whose control points lie on
+    a regular n-gon of radius 1 (averaged over the curve parameter)."""
+    a = 2 * math.pi / n
+    total = 0.0
+    for i in range(samples):
+        t = (i + 0.5) / samples
+        b = [(1 - t) ** 3 / 6, (4 - 6 * t * t + 3 * t ** 3) / 6, (1 + 3 * t + 3 * t * t - 3 * t ** 3) / 6, t ** 3 / 6]
+        x = sum(b[l] * math.cos((l - 1) * a) for l in range(4))
+        y = sum(b[l] * math.sin((l - 1) * a) for l in range(4))
+        total += math.hypot(x, y)
+    return total / samples
+
+
+def catenoid(around=32, along=8, R=1.0, h=0.4):
+    """Two coaxial circles of radius R at z = -h, +h as boundary curves, a hybrid tube between
+    them (quads on one half, triangles on the other): mean curvature flow makes the catenoid
+    r = c cosh(z/c), area pi c (2h + c sinh(2h/c)) = 4.88379 for R = 1, h = 0.4. The boundary
+    rings are scaled so that the limit B-spline curves have mean radius R."""
+    scale = 1 / bspline_mean_radius(around)
+    vertices = []
+    for j in range(along + 1):
+        for i in range(around):
+            a = 2 * math.pi * i / around
+            r = R * scale if j in (0, along) else R
+            vertices.append([round(r * math.cos(a), 12), round(r * math.sin(a), 12), round(-h + 2 * h * j / along, 12)])
+    faces = []
+    for j in range(along):
+        for i in range(around):
+            a, b = j * around + i, j * around + (i + 1) % around
+            c, d = b + around, a + around
+            if 2 * i >= around:
+                faces += [[a, b, c], [a, c, d]]
+            else:
+                faces.append([a, b, c, d])
+    return {
+        "name": "catenoid",
+        "mesh": {"vertices": vertices, "faces": faces},
+        "flow": {"type": "mean_curvature", "time_step": 1.0, "max_steps": 100, "tolerance": 1e-7,
+                 "quadrature_level": 1},
+        "output": {"format": "glb", "surface": "limit", "level": 3},
+    }
+
+
 if __name__ == "__main__":
     write("hybrid-saddle", hybrid_saddle())
+    write("catenoid", catenoid())

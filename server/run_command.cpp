@@ -8,8 +8,12 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include "api/job.h"
 #include "engine/core/errors.h"
+#include "engine/flow/flow_run.h"
+#include "engine/flow/metrics_csv.h"
 #include "engine/io/gltf.h"
 #include "engine/mesh/build_topology.h"
 #include "engine/subdivision/tessellation.h"
@@ -18,15 +22,17 @@ namespace subflow {
 namespace {
 
 constexpr std::string_view kUsage =
-    "usage: subflow run JOB.json [-o OUT.(glb|gltf|obj)] [--level N] [--surface limit|control]\n"
+    "usage: subflow run JOB.json [-o OUT.(glb|gltf|obj)] [--metrics OUT.csv] [--level N] [--surface limit|control]\n"
     "  Reads a design job (API.md, proto-schemas/job.schema.json), runs it and writes the surface.\n"
     "  -o OUT         output file; its extension picks the format (default: the job's name and\n"
     "                 output.format, in the current folder)\n"
+    "  --metrics CSV  write the metrics of every iteration as CSV (step 0 = the input surface,\n"
+    "                 last row = the result re-evaluated one quadrature level finer)\n"
     "  --level N      limit tessellation depth 0..6 (default: the job's output.level)\n"
     "  --surface S    limit (the exact limit surface) or control (the control mesh)\n";
 
 struct RunArguments {
-  std::string job_path, out_path;
+  std::string job_path, out_path, metrics_path;
   std::optional<int> level;
   std::optional<SurfaceKind> surface;
 };
@@ -47,6 +53,10 @@ std::optional<RunArguments> parse_arguments(std::span<const std::string_view> ar
       const auto v = value();
       if (!v) return std::nullopt;
       a.out_path = *v;
+    } else if (arg == "--metrics") {
+      const auto v = value();
+      if (!v) return std::nullopt;
+      a.metrics_path = *v;
     } else if (arg == "--level") {
       const auto v = value();
       if (!v) return std::nullopt;
@@ -119,21 +129,47 @@ int run_command(std::span<const std::string_view> args, std::ostream& out, std::
                                    : file_stem(job.name) + "." + extension(job.output.format);
   try {
     format_from_extension(out_path);  // refuse a bad extension before any work
-    if (job.flow.type != FlowType::None) {
-      err << "subflow run: flow.type '" << to_string(job.flow.type)
-          << "' is not available in this version; only 'none' (evaluate the limit surface) is\n";
-      return 3;
-    }
     const auto start = std::chrono::steady_clock::now();
     const Topology topology = build_topology(job.mesh);
+    const bool terminal = isatty(fileno(stdout)) != 0;
+    FlowContext context;
+    context.observer = [&](const StepMetrics& m) {
+      if (job.flow.type == FlowType::None) return;
+      out << "step " << m.step;
+      if (terminal) out << "/" << job.flow.max_steps;
+      out << "  t=" << m.time << "  area=" << m.area << "  W=" << m.willmore_energy << "  max|H|=" << m.max_abs_mean_curvature;
+      if (m.volume) out << "  volume=" << *m.volume;
+      out << "  disp=" << m.max_displacement << "  k=" << m.quadrature_level << "  (" << m.seconds_step * 1e3 << " ms)\n";
+      out.flush();
+    };
+    const FlowResult result = run_flow(topology, job.mesh.positions, job.flow, context);
+    if (!arguments->metrics_path.empty()) {
+      std::ofstream csv(arguments->metrics_path);
+      write_metrics_csv(csv, result.history);
+      if (!csv) throw std::runtime_error("cannot write " + arguments->metrics_path);
+    }
+    if (result.stop == StopReason::Diverged || result.stop == StopReason::Collapsed) {
+      err << "subflow run: the flow " << to_string(result.stop) << ": " << result.message << "\n";
+      return 4;
+    }
     const Tessellation surface = job.output.surface == SurfaceKind::Limit
-                                     ? limit_tessellation(topology, job.mesh.positions, job.output.level)
-                                     : control_tessellation(topology, job.mesh.positions);
+                                     ? limit_tessellation(topology, result.X, job.output.level)
+                                     : control_tessellation(topology, result.X);
     nlohmann::json parameters = job_to_json(job);
     parameters.erase("mesh");  // the control mesh is the input, not a parameter
-    GltfOptions options{job.name, {{"job", parameters}}};
+    const SurfaceMetrics& f = result.final_metrics;
+    nlohmann::json metrics = {{"area", f.area},
+                              {"willmore_energy", f.willmore_energy},
+                              {"max_abs_mean_curvature", f.max_abs_mean_curvature},
+                              {"quadrature_level", f.quadrature_level},
+                              {"steps", result.history.back().step}};
+    if (f.volume) metrics["volume"] = *f.volume;
+    GltfOptions options{job.name, {{"job", parameters}, {"metrics", metrics}, {"stop_reason", to_string(result.stop)}}};
     write_surface_file(out_path, surface, options);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (job.flow.type != FlowType::None)
+      out << "subflow: " << to_string(result.stop) << ": " << result.message << "; area " << f.area << ", W " << f.willmore_energy
+          << " (quadrature level " << f.quadrature_level << ")\n";
     out << "subflow: " << (job.output.surface == SurfaceKind::Limit ? "limit surface" : "control mesh");
     if (job.output.surface == SurfaceKind::Limit) out << " at level " << job.output.level;
     out << ": " << surface.num_vertices() << " vertices, " << surface.num_triangles() << " triangles, "

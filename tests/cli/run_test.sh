@@ -21,6 +21,15 @@ tris=$(grep -c '^f [^ ]* [^ ]* [^ ]*$' "$out/saddle.obj" || true)
 [ "$quads" = 128 ] || fail "expected 128 quads in the OBJ, got $quads"
 [ "$tris" = 256 ] || fail "expected 256 triangles in the OBJ, got $tris"
 
+# Mean curvature flow on the shipped catenoid example: converges, writes the metrics CSV whose
+# last row (the result at quadrature level k+1) has the catenoid's area 4.883797 within 1e-4.
+"$subflow" run "$src/examples/catenoid.json" -o "$out/catenoid.glb" --metrics "$out/catenoid.csv" >"$out/catenoid.log"
+grep -q "converged" "$out/catenoid.log" || fail "catenoid did not converge: $(tail -3 "$out/catenoid.log")"
+head -1 "$out/catenoid.csv" | grep -q '^step,time,time_step,area,willmore_energy,max_abs_mean_curvature,volume,max_displacement,solver.iterations,solver.residual,seconds.assemble,seconds.solve,seconds.regularize,seconds.step,quadrature_level$' || fail "metrics CSV header"
+awk -F, 'NR == 2 && $1 != 0 { exit 1 }' "$out/catenoid.csv" || fail "metrics CSV must start with step 0"
+tail -1 "$out/catenoid.csv" | awk -F, '{ d = $4 - 4.883797; if (d < 0) d = -d; if (d > 1e-4 * 4.883797 || $15 != 2) exit 1 }' || fail "catenoid area: $(tail -1 "$out/catenoid.csv")"
+node "$src/scripts/validate-gltf.mjs" "$out/catenoid.glb" >/dev/null || fail "catenoid glTF invalid"
+
 # Bad input: the problem names the field, the exit code says "refused".
 bad="$out/bad-index.json"
 printf '{"mesh":{"vertices":[[0,0,0],[1,0,0],[0,1,0]],"faces":[[0,1,7]]}}' >"$bad"
