@@ -5,7 +5,12 @@
 
 #include "bench/seed_meshes.h"
 #include "engine/fem/basis_table.h"
+#include "engine/fem/knot_geometry.h"
+#include "engine/flow/flow_run.h"
+#include "engine/flow/mean_curvature_flow.h"
 #include "engine/mesh/build_topology.h"
+
+#include <chrono>
 
 namespace subflow {
 namespace {
@@ -27,6 +32,38 @@ void BM_BasisTable(benchmark::State& state, bench::SeedSize size) {
 }
 BENCHMARK_CAPTURE(BM_BasisTable, fig8, bench::kFig8)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BasisTable, fig9, bench::kFig9)->Unit(benchmark::kMillisecond);
+
+/// One MCF step split into its parts: geometry at the knots, assembly, solve (LDLᵀ refactor).
+void BM_McfStep(benchmark::State& state, bench::SeedSize size) {
+  const ControlMesh m = bench::seed_sheet(size);
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  McfStepper stepper(ft.basis, ft.mcf);
+  std::vector<KnotGeometry> geometry;
+  Points X = m.positions;
+  using Clock = std::chrono::steady_clock;
+  double geometry_s = 0, assemble_s = 0, solve_s = 0;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    evaluate_knot_geometry(ft.basis, X, geometry);
+    const auto t1 = Clock::now();
+    stepper.assemble(geometry, X, 0.01);
+    const auto t2 = Clock::now();
+    stepper.solve(X);
+    const auto t3 = Clock::now();
+    geometry_s += std::chrono::duration<double>(t1 - t0).count();
+    assemble_s += std::chrono::duration<double>(t2 - t1).count();
+    solve_s += std::chrono::duration<double>(t3 - t2).count();
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["geometry_ms"] = 1e3 * geometry_s / n;
+  state.counters["assemble_ms"] = 1e3 * assemble_s / n;
+  state.counters["solve_ms"] = 1e3 * solve_s / n;
+  state.counters["unknowns"] = ft.mcf.num_unknowns;
+  state.counters["nonzeros"] = static_cast<double>(ft.mcf.matrix.nonZeros());
+}
+BENCHMARK_CAPTURE(BM_McfStep, fig8, bench::kFig8)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_McfStep, fig9, bench::kFig9)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace subflow

@@ -81,16 +81,21 @@ void McfStepper::assemble(const std::vector<KnotGeometry>& geometry, const Point
         gs_[a] = G.dA * (G.inv11 * ps[a] + G.inv12 * pt[a]);
         gt_[a] = G.dA * (G.inv12 * ps[a] + G.inv22 * pt[a]);
       }
-      for (int a = 0; a < n; ++a) {
+      for (int a = 0; a < n; ++a) {  // upper triangle: both matrices are symmetric
         const double ma = G.dA * phi[a];
         double* mrow = mass_.data() + static_cast<std::size_t>(a) * n;
         double* lrow = stiffness_.data() + static_cast<std::size_t>(a) * n;
-        for (int b = 0; b < n; ++b) {
+        for (int b = a; b < n; ++b) {
           mrow[b] += ma * phi[b];
           lrow[b] += gs_[a] * ps[b] + gt_[a] * pt[b];
         }
       }
     }
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < a; ++b) {
+        mass_[static_cast<std::size_t>(a) * n + b] = mass_[static_cast<std::size_t>(b) * n + a];
+        stiffness_[static_cast<std::size_t>(a) * n + b] = stiffness_[static_cast<std::size_t>(b) * n + a];
+      }
     const int* slot = pattern_.scatter.data() + pattern_.scatter_first[e];
     for (int a = 0; a < n; ++a) {
       const int i = pattern_.unknown[s[a]];
@@ -110,15 +115,29 @@ void McfStepper::assemble(const std::vector<KnotGeometry>& geometry, const Point
 
 SolveReport McfStepper::solve(Points& X) {
   if (pattern_.num_unknowns == 0) return {};
-  if (!analysed_) {
-    solver_.analyzePattern(A_);
-    analysed_ = true;
+  SolveReport report;
+  for (int v = 0; v < static_cast<int>(pattern_.unknown.size()); ++v)  // warm start: X^k
+    if (pattern_.unknown[v] >= 0) solution_.row(pattern_.unknown[v]) = X.row(v);
+  cg_.setTolerance(1e-10);
+  cg_.setMaxIterations(std::max(200, pattern_.num_unknowns / 4));
+  cg_.compute(A_);
+  bool converged = true;
+  for (int c = 0; c < 3 && converged; ++c) {
+    solution_.col(c) = cg_.solveWithGuess(rhs_.col(c), solution_.col(c));
+    report.iterations = std::max(report.iterations, static_cast<int>(cg_.iterations()));
+    converged = cg_.info() == Eigen::Success;
   }
-  solver_.factorize(A_);
-  if (solver_.info() != Eigen::Success) throw NumericalError("the mean curvature flow system is not positive definite");
-  solution_ = solver_.solve(rhs_);
+  if (!converged) {  // fall back to a direct factorisation
+    if (!analysed_) {
+      direct_.analyzePattern(A_);
+      analysed_ = true;
+    }
+    direct_.factorize(A_);
+    if (direct_.info() != Eigen::Success) throw NumericalError("the mean curvature flow system is not positive definite");
+    solution_ = direct_.solve(rhs_);
+    report.iterations = 1;
+  }
   if (!solution_.allFinite()) throw NumericalError("the mean curvature flow step produced non-finite positions");
-  SolveReport report{1, 0.0};
   for (int c = 0; c < 3; ++c) {
     const double b = rhs_.col(c).norm();
     if (b > 0) report.residual = std::max(report.residual, (A_ * solution_.col(c) - rhs_.col(c)).norm() / b);

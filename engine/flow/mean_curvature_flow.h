@@ -4,9 +4,13 @@
 //   (M_II + τ L_II) X_I^{k+1} = M_II X_I^k − τ L_IB X_B,
 // M the mass and L the stiffness (Laplace–Beltrami) matrix of the basis functions on the
 // surface of step k, I the moving (interior) control vertices, B the fixed ones (on sharp
-// curves, corners). The matrix is symmetric positive definite: sparse Cholesky (LDLᵀ), with the
-// sparsity pattern, the scatter map and the fill-reducing ordering computed once per topology.
+// curves, corners). The matrix is symmetric positive definite. It is solved by conjugate
+// gradients with a Jacobi preconditioner, warm-started from X^k (the step changes X little, and
+// M + τL is mass-dominated for the useful τ, so a few dozen iterations reach 1e-10); should CG
+// not converge, a sparse LDLᵀ factorisation (ordering analysed once) takes over. The pattern and
+// the scatter map are computed once per topology.
 
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <vector>
@@ -37,7 +41,7 @@ std::vector<char> moving_vertices(const Topology& t);
 McfPattern build_mcf_pattern(const Topology& t, const BasisTable& table);
 
 struct SolveReport {
-  int iterations = 0;   // 1 for a direct solve
+  int iterations = 0;   // CG iterations (max over the coordinates); 1 for a direct solve
   double residual = 0;  // ‖A x − b‖ / ‖b‖ (max over the three coordinates)
 };
 
@@ -58,7 +62,8 @@ class McfStepper {
   const McfPattern& pattern_;
   Eigen::SparseMatrix<double> A_;
   Eigen::MatrixXd rhs_, solution_;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> direct_;
   bool analysed_ = false;
   std::vector<double> mass_, stiffness_, gs_, gt_;  // element buffers
 };
