@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <numbers>
@@ -84,6 +86,48 @@ TEST(MeanCurvatureFlow, ClosedSurfaceCollapsesWithAClearStatus) {
   const FlowResult r = run_flow(t, m.positions, mcf(0.01, 5000));
   EXPECT_TRUE(r.stop == StopReason::Collapsed || r.stop == StopReason::Diverged) << r.message;
   EXPECT_FALSE(r.message.empty());
+}
+
+TEST(MeanCurvatureFlow, ObserverSeesEveryIterationAndCancellationStopsBetweenThem) {
+  const ControlMesh m = corpus::catenoid_tube(16, 4, 1.0, 0.4, true);
+  const Topology t = build_topology(m);
+  std::atomic<bool> cancel{false};
+  std::vector<int> seen;
+  FlowContext context;
+  context.cancel = &cancel;
+  context.observer = [&](const StepMetrics& row) {
+    seen.push_back(row.step);
+    if (row.step == 3) cancel = true;
+  };
+  const FlowResult r = run_flow(t, m.positions, mcf(0.1, 100, 0.0), context);
+  EXPECT_EQ(r.stop, StopReason::Cancelled);
+  // Rows 0..3, then the final re-evaluation at level k + 1 (it repeats step 3).
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2, 3, 3}));
+  EXPECT_EQ(r.history.back().quadrature_level, 2);
+  for (std::size_t i = 1; i + 1 < r.history.size(); ++i) {
+    EXPECT_EQ(r.history[i].solver_iterations > 0, true);
+    EXPECT_LT(r.history[i].solver_residual, 1e-8);
+  }
+}
+
+TEST(MeanCurvatureFlow, DeadlineEndsTheRunAsTimeLimit) {
+  const ControlMesh m = corpus::catenoid_tube(16, 4, 1.0, 0.4, false);
+  FlowContext context;
+  context.deadline = std::chrono::steady_clock::now();
+  const FlowResult r = run_flow(build_topology(m), m.positions, mcf(0.1, 100, 0.0), context);
+  EXPECT_EQ(r.stop, StopReason::TimeLimit);
+  EXPECT_EQ(r.X, m.positions);
+}
+
+TEST(MeanCurvatureFlow, DisplacementStopRuleIsTheSeeds) {
+  const ControlMesh m = corpus::catenoid_tube(16, 4, 1.0, 0.4, false);
+  FlowOptions o = mcf(0.5, 500, 1e-3);
+  o.stop = StopRule::Displacement;
+  const FlowResult r = run_flow(build_topology(m), m.positions, o);
+  ASSERT_EQ(r.stop, StopReason::Converged) << r.message;
+  const StepMetrics& last = r.history[r.history.size() - 2];
+  EXPECT_LT(last.max_displacement, o.tolerance * o.time_step);
+  EXPECT_GE(r.history[r.history.size() - 3].max_displacement, o.tolerance * o.time_step);
 }
 
 struct CatenoidRun {
