@@ -12,6 +12,7 @@
 
 #include "api/job.h"
 #include "engine/core/errors.h"
+#include "engine/fem/vertex_curvature.h"
 #include "engine/flow/flow_run.h"
 #include "engine/flow/metrics_csv.h"
 #include "engine/io/gltf.h"
@@ -153,7 +154,7 @@ int run_command(std::span<const std::string_view> args, std::ostream& out, std::
       return 4;
     }
     const Tessellation surface = job.output.surface == SurfaceKind::Limit
-                                     ? limit_tessellation(topology, result.X, job.output.level)
+                                     ? limit_tessellation_with_curvature(topology, result.X, job.output.level)
                                      : control_tessellation(topology, result.X);
     nlohmann::json parameters = job_to_json(job);
     parameters.erase("mesh");  // the control mesh is the input, not a parameter

@@ -2,11 +2,21 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "engine/core/errors.h"
 
 namespace subflow {
+
+double mean_curvature(const Eigen::Vector3d& xs, const Eigen::Vector3d& xt, const Eigen::Vector3d& xss,
+                      const Eigen::Vector3d& xst, const Eigen::Vector3d& xtt) {
+  const double g11 = xs.dot(xs), g12 = xs.dot(xt), g22 = xt.dot(xt);
+  const double g = g11 * g22 - g12 * g12;
+  if (!(g > 1e-300)) return std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Vector3d n = xs.cross(xt) / std::sqrt(g);
+  return (g22 * xss.dot(n) - 2 * g12 * xst.dot(n) + g11 * xtt.dot(n)) / (2 * g);
+}
 
 void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vector<KnotGeometry>& out) {
   out.resize(table.num_knots());

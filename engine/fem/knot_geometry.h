@@ -21,6 +21,12 @@ struct KnotGeometry {
   double dA;                  // quadrature weight × sqrt_g: this knot's share of the area
 };
 
+/// Mean curvature (k1 + k2)/2 from first and second derivatives in any parametrisation, with
+/// the normal x_s × x_t (negative on a sphere whose parametrisation runs counter-clockwise
+/// seen from outside). NaN where the metric is degenerate.
+double mean_curvature(const Eigen::Vector3d& xs, const Eigen::Vector3d& xt, const Eigen::Vector3d& xss,
+                      const Eigen::Vector3d& xst, const Eigen::Vector3d& xtt);
+
 /// Geometry at every knot of `table` for control points X (#V(0) by 3). `out` is resized once
 /// and reused across steps. Throws NumericalError if a knot's metric is degenerate or not
 /// finite (a folded or collapsed surface).

@@ -14,29 +14,35 @@ int Tessellation::num_triangles() const {
 
 int Tessellation::num_quads() const { return static_cast<int>(faces.size()) - num_triangles(); }
 
-Tessellation limit_tessellation(const Topology& topology, const Points& X0, int level) {
-  // Refine level by level, carrying positions (cheaper than composing stencils).
-  Topology t = topology;
-  Points X = X0;
+LevelMesh refine_to_level(const Topology& topology, const Points& X0, int level) {
+  // Level by level, carrying positions (cheaper than composing stencils).
+  LevelMesh m{topology, X0};
   for (int l = 0; l < level; ++l) {
-    SubdivisionStep step = subdivide(t);
-    X = step.stencil * X;
-    t = std::move(step.child);
+    SubdivisionStep step = subdivide(m.topology);
+    m.X = step.stencil * m.X;
+    m.topology = std::move(step.child);
   }
-  const LimitMasks masks = limit_masks(t);
-  const Points limit = masks.position * X;
-  const Points normals = limit_normals(masks, t, X);
+  return m;
+}
 
+Tessellation tessellate_level(const LevelMesh& level, const LimitMasks& masks) {
+  const Topology& t = level.topology;
+  const Points limit = masks.position * level.X;
   Tessellation out;
   const int S = masks.num_sectors();
   out.positions.resize(S, 3);
-  out.normals = normals;
+  out.normals = limit_normals(masks, t, level.X);
   out.source_vertex = masks.sector_vertex;
   for (int s = 0; s < S; ++s) out.positions.row(s) = limit.row(masks.sector_vertex[s]);
   out.faces.resize(t.num_faces());
   for (int f = 0; f < t.num_faces(); ++f)
     for (int i = 0; i < t.face_size(f); ++i) out.faces[f].v[i] = masks.halfedge_sector[t.face_first(f) + i];
   return out;
+}
+
+Tessellation limit_tessellation(const Topology& topology, const Points& X0, int level) {
+  const LevelMesh m = refine_to_level(topology, X0, level);
+  return tessellate_level(m, limit_masks(m.topology));
 }
 
 Tessellation control_tessellation(const Topology& topology, const Points& X0) {

@@ -7,6 +7,7 @@
 
 #include "engine/mesh/control_mesh.h"
 #include "engine/mesh/topology.h"
+#include "engine/subdivision/limit.h"
 
 namespace subflow {
 
@@ -28,6 +29,16 @@ struct Tessellation {
 
 /// The exact limit surface of control points X0 on `topology`, sampled on the level-`level` mesh.
 Tessellation limit_tessellation(const Topology& topology, const Points& X0, int level);
+
+/// The level-`level` mesh and its control points (level 0: the input).
+struct LevelMesh {
+  Topology topology;
+  Points X;
+};
+LevelMesh refine_to_level(const Topology& topology, const Points& X0, int level);
+
+/// The tessellation of a level mesh with the limit masks of its topology.
+Tessellation tessellate_level(const LevelMesh& level, const LimitMasks& masks);
 
 /// The control mesh as a surface: its own faces and vertices, area-weighted vertex normals.
 Tessellation control_tessellation(const Topology& topology, const Points& X0);
