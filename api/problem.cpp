@@ -33,6 +33,14 @@ Problem unusable_geometry(std::string pointer, std::string detail) {
   return make(422, "unusable-geometry", "Unusable geometry", std::move(detail), std::move(pointer));
 }
 
+Problem make_problem(int status, std::string_view slug, std::string title, std::string detail, std::string pointer) {
+  return make(status, slug, std::move(title), std::move(detail), std::move(pointer));
+}
+
+Problem unsupported_option(std::string pointer, std::string detail) {
+  return make(422, "unsupported-option", "Unsupported option", std::move(detail), std::move(pointer));
+}
+
 ProblemError::ProblemError(Problem problem) : problem_(std::move(problem)) {
   what_ = problem_.title;
   if (!problem_.pointer.empty()) what_ += " at " + problem_.pointer;

@@ -42,6 +42,17 @@ Problem invalid_job(std::string pointer, std::string detail);
 /// not a chain of mesh edges, co-normal count mismatch, ...).
 Problem unusable_geometry(std::string pointer, std::string detail);
 
+/// Any other problem type: kProblemTypeBase + slug, with its title and status. The service's
+/// kinds (proto-schemas/openapi.yaml lists them): not-found 404, method-not-allowed 405,
+/// result-not-ready 409, no-result 409, result-expired 410, payload-too-large 413,
+/// unsupported-media-type 415, unsupported-option 422, unauthorized 401, queue-full 503,
+/// shutting-down 503, flow-failed (the `error` of a failed job), internal-error 500.
+Problem make_problem(int status, std::string_view slug, std::string title, std::string detail, std::string pointer = "");
+
+/// 422: a schema-valid job asking for something this build cannot do (e.g. a flow type that
+/// is not implemented yet), at `pointer`.
+Problem unsupported_option(std::string pointer, std::string detail);
+
 /// \brief A Problem thrown: what the API layer raises for any request it refuses.
 class ProblemError : public std::exception {
  public:

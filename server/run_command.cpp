@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "api/job.h"
+#include "api/job_result.h"
 #include "engine/core/errors.h"
 #include "engine/fem/vertex_curvature.h"
 #include "engine/flow/flow_run.h"
@@ -143,7 +144,7 @@ int run_command(std::span<const std::string_view> args, std::ostream& out, std::
       out << "  disp=" << m.max_displacement << "  k=" << m.quadrature_level << "  (" << m.seconds_step * 1e3 << " ms)\n";
       out.flush();
     };
-    const FlowResult result = run_flow(topology, job.mesh.positions, job.flow, context);
+    const FlowResult result = run_flow(topology, job.mesh.positions, job.mesh.curves, job.flow, context);
     if (!arguments->metrics_path.empty()) {
       std::ofstream csv(arguments->metrics_path);
       write_metrics_csv(csv, result.history);
@@ -153,19 +154,9 @@ int run_command(std::span<const std::string_view> args, std::ostream& out, std::
       err << "subflow run: the flow " << to_string(result.stop) << ": " << result.message << "\n";
       return 4;
     }
-    const Tessellation surface = job.output.surface == SurfaceKind::Limit
-                                     ? limit_tessellation_with_curvature(topology, result.X, job.output.level)
-                                     : control_tessellation(topology, result.X);
-    nlohmann::json parameters = job_to_json(job);
-    parameters.erase("mesh");  // the control mesh is the input, not a parameter
+    const Tessellation surface = result_surface(topology, result.X, job.output.surface, job.output.level);
     const SurfaceMetrics& f = result.final_metrics;
-    nlohmann::json metrics = {{"area", f.area},
-                              {"willmore_energy", f.willmore_energy},
-                              {"max_abs_mean_curvature", f.max_abs_mean_curvature},
-                              {"quadrature_level", f.quadrature_level},
-                              {"steps", result.history.back().step}};
-    if (f.volume) metrics["volume"] = *f.volume;
-    GltfOptions options{job.name, {{"job", parameters}, {"metrics", metrics}, {"stop_reason", to_string(result.stop)}}};
+    GltfOptions options{job.name, result_extras(job, result)};
     write_surface_file(out_path, surface, options);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (job.flow.type != FlowType::None)

@@ -47,3 +47,19 @@ foreach(script ${SUBFLOW_SCRIPT_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:subflow> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 endforeach()
+
+# Integration tests of the HTTP service: the real server on an ephemeral loopback port.
+file(GLOB_RECURSE SUBFLOW_SERVER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cpp)
+if(SUBFLOW_SERVER_TESTS)
+  add_executable(subflow_server_tests ${SUBFLOW_SERVER_TESTS})
+  target_link_libraries(subflow_server_tests PRIVATE subflow_server GTest::gtest GTest::gtest_main)
+  target_compile_definitions(subflow_server_tests PRIVATE ${SUBFLOW_TEST_DEFINES})
+  gtest_discover_tests(subflow_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+endif()
+
+# The smoke script drives the real binary with curl as a user would (scripts/smoke).
+find_program(CURL_PROGRAM curl)
+if(CURL_PROGRAM)
+  add_test(NAME smoke.service COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/smoke $<TARGET_FILE:subflow> ${PROJECT_BINARY_DIR}/test-output/smoke)
+  set_tests_properties(smoke.service PROPERTIES TIMEOUT 120)
+endif()

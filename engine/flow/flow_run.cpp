@@ -6,7 +6,9 @@
 #include "engine/core/errors.h"
 #include "engine/fem/knot_geometry.h"
 #include "engine/fem/quadrature.h"
+#include "engine/flow/pieces.h"
 #include "engine/flow/regularization.h"
+#include "engine/flow/willmore_flow.h"
 
 namespace subflow {
 namespace {
@@ -64,8 +66,12 @@ int flow_quadrature_level(const Topology& t, const Points& X0, const FlowOptions
 }
 
 FlowResult run_flow(const Topology& t, const Points& X0, const FlowOptions& options, const FlowContext& context) {
-  if (options.type == FlowType::Willmore)
-    throw InvalidInputError("/flow/type", "the Willmore flow is not available in this version");
+  return run_flow(t, X0, {}, options, context);
+}
+
+FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<FeatureCurve>& curves, const FlowOptions& options,
+                    const FlowContext& context) {
+  if (!(options.time_step > 0)) throw InvalidInputError("/flow/time_step", "time_step must be positive");
   FlowResult result;
   result.X = X0;
   const int k = options.type == FlowType::None ? 0 : flow_quadrature_level(t, X0, options);
@@ -96,11 +102,30 @@ FlowResult run_flow(const Topology& t, const Points& X0, const FlowOptions& opti
   }
   report(metrics_row(0, 0, tau, current));
   const double initial_energy = flow_energy(options, current), initial_area = current.area;
+  // Absolute floor of the energy in the stop rule: an open Willmore surface becoming minimal
+  // has W -> 0 (ENGINE.md §6); below 1e-6 of the initial energy (or of the area scale) the
+  // relative rate is measured against the floor.
+  const double energy_floor = 1e-6 * std::max(initial_energy, options.type == FlowType::Willmore ? 1e-3 : 0.0);
+  // Divergence: the energy grows by orders of magnitude over its scale; ∫H² dA is
+  // scale-invariant, and a flat start has W = 0, so Willmore measures against 4π (a sphere).
+  const double energy_scale = options.type == FlowType::Willmore ? std::max(initial_energy, 4 * M_PI) : initial_energy;
 
   if (options.type == FlowType::None) {
     finish(StopReason::Converged, "no flow: the limit surface of the input");
   } else {
-    McfStepper stepper(topo->basis, topo->mcf);
+    // The flow's stepper: MCF from the cached pattern; Willmore also depends on the co-normal
+    // data (which curve sides carry unknowns), so its pattern is built per run.
+    std::optional<McfStepper> mcf;
+    std::optional<WillmorePattern> willmore_pattern;
+    std::optional<WillmoreStepper> willmore;
+    if (options.type == FlowType::Willmore) {
+      Pieces pieces = surface_pieces(t);
+      std::vector<ConormalSide> sides = conormal_sides(t, pieces, curves, X);
+      willmore_pattern.emplace(build_willmore_pattern(t, topo->basis, std::move(pieces), std::move(sides)));
+      willmore.emplace(topo->basis, *willmore_pattern);
+    } else {
+      mcf.emplace(topo->basis, topo->mcf);
+    }
     std::optional<Regularizer> regularizer;
     if (options.regularization.enabled) regularizer.emplace(t, fixed_vertices(t));
     finish(StopReason::MaxSteps, "reached max_steps = " + std::to_string(options.max_steps));
@@ -118,10 +143,11 @@ FlowResult run_flow(const Topology& t, const Points& X0, const FlowOptions& opti
       StepMetrics row;
       previous = X;
       try {
-        stepper.assemble(geometry, X, tau);
+        if (mcf) mcf->assemble(geometry, X, tau);
+        else willmore->assemble(geometry, X, tau);
         row.seconds_assemble = seconds_since(start);
         const auto solve_start = Clock::now();
-        const SolveReport solve = stepper.solve(X);
+        const SolveReport solve = mcf ? mcf->solve(X) : willmore->solve(X);
         row.seconds_solve = seconds_since(solve_start);
         row.solver_iterations = solve.iterations;
         row.solver_residual = solve.residual;
@@ -152,8 +178,9 @@ FlowResult run_flow(const Topology& t, const Points& X0, const FlowOptions& opti
 
       const double E0 = flow_energy(options, current), E1 = flow_energy(options, next);
       current = next;
-      if (!std::isfinite(E1) || E1 > 1e3 * std::max(initial_energy, 1e-300)) {
-        finish(StopReason::Diverged, "energy grew from " + std::to_string(initial_energy) + " to " + std::to_string(E1));
+      if (!std::isfinite(E1) || E1 > 1e3 * energy_scale || next.area > 1e3 * initial_area) {
+        finish(StopReason::Diverged, "energy grew from " + std::to_string(initial_energy) + " to " + std::to_string(E1) +
+                                         " (area " + std::to_string(next.area) + "): reduce time_step");
         break;
       }
       if (closed && next.area < 1e-6 * initial_area) {
@@ -162,7 +189,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const FlowOptions& opti
         break;
       }
       const bool stop = options.stop == StopRule::Energy
-                            ? (E0 - E1) / (tau * std::max(E1, 1e-12 * initial_energy)) < options.tolerance
+                            ? std::abs(E0 - E1) / (tau * std::max(E1, energy_floor)) < options.tolerance
                             : row.max_displacement < options.tolerance * tau;
       if (stop) {
         std::ostringstream msg;

@@ -72,8 +72,13 @@ struct FlowResult {
 /// h_k^4 < epsilon; at least 1 for flows (ENGINE.md §4).
 int flow_quadrature_level(const Topology& t, const Points& X0, const FlowOptions& options);
 
-/// Runs the flow of options.type on control points X0. Numerical failures end the run with
-/// StopReason::Diverged and a message (no exception); invalid options throw InvalidInputError.
+/// Runs the flow of options.type on control points X0. `curves` carry the co-normals of the
+/// Willmore flow (sides without are Navier); MCF ignores them. Numerical failures end the run
+/// with StopReason::Diverged and a message (no exception); invalid options or incompatible
+/// co-normals throw InvalidInputError.
+FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<FeatureCurve>& curves, const FlowOptions& options,
+                    const FlowContext& context = {});
+/// The same without curves (no co-normal control anywhere).
 FlowResult run_flow(const Topology& t, const Points& X0, const FlowOptions& options, const FlowContext& context = {});
 
 }  // namespace subflow

@@ -53,6 +53,24 @@ ControlMesh catenoid_tube(int around, int along, double R, double h, bool hybrid
   return m;
 }
 
+ControlMesh polar_disk(int around, int rings, double rho) {
+  ControlMesh m;
+  m.positions.resize(1 + around * rings, 3);
+  m.positions.row(0).setZero();
+  const double boundary_scale = 1 / bspline_mean_radius(around);
+  for (int j = 1; j <= rings; ++j)
+    for (int i = 0; i < around; ++i) {
+      const double a = 2 * std::numbers::pi * (i + 0.5 * (j % 2)) / around;  // stagger rings
+      const double r = rho * j / rings * (j == rings ? boundary_scale : 1.0);
+      m.positions.row(1 + (j - 1) * around + i) << r * std::cos(a), r * std::sin(a), 0;
+    }
+  auto v = [&](int j, int i) { return 1 + (j - 1) * around + ((i % around) + around) % around; };
+  for (int i = 0; i < around; ++i) m.faces.push_back(Face::tri(0, v(1, i), v(1, i + 1)));
+  for (int j = 1; j < rings; ++j)
+    for (int i = 0; i < around; ++i) m.faces.push_back(Face::quad(v(j, i), v(j + 1, i), v(j + 1, i + 1), v(j, i + 1)));
+  return m;
+}
+
 double catenoid_parameter(double R, double h) {
   // f(c) = c cosh(h/c) - R; on the stable branch c lies between the minimiser of f and R.
   double lo = 0, hi = R;

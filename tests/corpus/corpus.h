@@ -40,6 +40,12 @@ ControlMesh catenoid_tube(int around, int along, double R, double h, bool hybrid
 double catenoid_parameter(double R, double h);
 double catenoid_area(double R, double h);
 
+/// A planar disk of radius rho in z = 0: a centre vertex, a fan of triangles, then `rings` - 1
+/// rings of quads, `around` vertices per ring; the boundary ring is scaled so that its limit
+/// B-spline curve has mean radius rho. Counter-clockwise from +z. The boundary ring is the
+/// last `around` vertices.
+ControlMesh polar_disk(int around, int rings, double rho);
+
 /// A mesh of the corpus by name; throws std::out_of_range if none has it.
 ControlMesh by_name(const std::string& name);
 

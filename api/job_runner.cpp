@@ -1,0 +1,85 @@
+#include "api/job_runner.h"
+
+#include <array>
+#include <mutex>
+
+#include "engine/core/errors.h"
+#include "engine/mesh/build_topology.h"
+
+namespace subflow {
+
+void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, const RunSettings& settings) {
+  const Job& job = *ticket.job;
+  RunOutcome outcome;
+  try {
+    const Topology topology = build_topology(job.mesh);
+    CacheUse use;
+    FlowContext context;
+    const auto provider = cached_topology(cache, use);
+    context.topology_provider = [&](const Topology& t, int k) {
+      auto topo = provider(t, k);
+      registry.on_cache(ticket.id, use);
+      return topo;
+    };
+    context.observer = [&](const StepMetrics& m) { registry.on_metrics(ticket.id, m); };
+    context.cancel = ticket.cancel.get();
+    if (settings.time_limit) context.deadline = std::chrono::steady_clock::now() + *settings.time_limit;
+    FlowResult result = run_flow(topology, job.mesh.positions, job.mesh.curves, job.flow, context);
+    outcome.stop = result.stop;
+    outcome.message = result.message;
+    switch (result.stop) {
+      case StopReason::Cancelled: outcome.state = JobState::Cancelled; break;
+      case StopReason::Diverged:
+      case StopReason::Collapsed:
+        outcome.state = JobState::Failed;
+        outcome.error = make_problem(422, "flow-failed", "Flow failed",
+                                     std::string("the flow ") + std::string(to_string(result.stop)) + ": " + result.message);
+        break;
+      default: {
+        outcome.state = JobState::Succeeded;
+        nlohmann::json extras = result_extras(job, result);
+        outcome.result = std::make_shared<JobResult>(topology, result.X, job.name, std::move(extras));
+      }
+    }
+    outcome.history = std::move(result.history);
+  } catch (const InvalidInputError& e) {
+    outcome.state = JobState::Failed;
+    outcome.error = unsupported_option(e.pointer(), e.what());
+  } catch (const std::exception& e) {
+    outcome.state = JobState::Failed;
+    outcome.error = make_problem(500, "internal-error", "Internal error", e.what());
+  }
+  registry.finish(ticket.id, std::move(outcome));
+}
+
+void check_flow_available(const Job& job) {
+  static std::mutex mutex;
+  static std::array<std::optional<std::string>, 3> verdicts;  // "" = available, else the reason
+  const auto index = static_cast<std::size_t>(job.flow.type);
+  std::string reason;
+  {
+    std::lock_guard lock(mutex);
+    std::optional<std::string>& verdict = verdicts.at(index);
+    if (!verdict) {
+      verdict = "";
+      ControlMesh quad;
+      quad.positions.resize(4, 3);
+      quad.positions << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+      quad.faces = {Face::quad(0, 1, 2, 3)};
+      FlowOptions probe;
+      probe.type = job.flow.type;
+      probe.max_steps = 0;
+      try {
+        run_flow(build_topology(quad), quad.positions, probe);
+      } catch (const InvalidInputError& e) {
+        if (e.pointer() == "/flow/type") verdict = std::string(e.what());
+      } catch (const std::exception&) {
+        // Any other failure of the probe says nothing about the job: let the worker decide.
+      }
+    }
+    reason = *verdict;
+  }
+  if (!reason.empty()) throw ProblemError(unsupported_option("/flow/type", reason));
+}
+
+}  // namespace subflow

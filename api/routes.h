@@ -1,0 +1,62 @@
+#pragma once
+// The HTTP API (API.md; proto-schemas/openapi.yaml) as a pure function Request → Response over
+// the job registry and the basis cache. No sockets, no threads: server/http_session.cpp calls
+// handle() for every request (off the I/O thread) and runs the event stream a Response asks for.
+
+#include <chrono>
+#include <cstddef>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "api/http_types.h"
+#include "api/job_registry.h"
+#include "engine/flow/basis_cache.h"
+
+namespace subflow {
+
+struct ServiceSettings {
+  std::string version = "0.0.0";
+  std::size_t workers = 2;
+  std::size_t max_body_bytes = 16u << 20;
+  std::chrono::seconds job_time_limit{0};  // 0: none (reported by /v1/info)
+  std::string api_key;                     // non-empty: every /v1 call needs "Authorization: Bearer KEY"
+  std::vector<std::string> cors_origins;   // allowed Origins; "*" allows any
+  int retry_after_seconds = 5;             // Retry-After of 503 queue-full
+  /// DELETE of a running job waits this long for it to stop (then answers 202).
+  std::chrono::milliseconds cancel_wait{2000};
+  /// The files of proto-schemas/ by name ("openapi.yaml", "job.schema.json", ...).
+  std::map<std::string, std::string> documents;
+};
+
+class ApiService {
+ public:
+  ApiService(JobRegistry& registry, BasisCache& cache, ServiceSettings settings);
+
+  /// Answers one request. Never throws: failures are problem+json responses (500 for bugs).
+  Response handle(const Request& request) const;
+
+  /// The Prometheus text of GET /metrics.
+  std::string prometheus_text() const;
+
+  /// One SSE frame: "id: N\nevent: TYPE\ndata: JSON\n\n".
+  static std::string sse_frame(const JobEvent& event);
+
+  const ServiceSettings& settings() const { return settings_; }
+
+ private:
+  Response route(const Request& request) const;
+  Response submit(const Request& request) const;
+  Response list(const Request& request) const;
+  Response job_route(const Request& request, const std::string& id, const std::string& tail) const;
+  Response result(const Request& request, const std::string& id) const;
+  Response info() const;
+  void add_cors(const Request& request, Response& response) const;
+  bool authorized(const Request& request) const;
+
+  JobRegistry& registry_;
+  BasisCache& cache_;
+  const ServiceSettings settings_;
+};
+
+}  // namespace subflow

@@ -1,0 +1,188 @@
+#include "engine/flow/willmore_flow.h"
+
+#include <algorithm>
+#include <map>
+
+#include "engine/core/errors.h"
+
+namespace subflow {
+
+WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& table, Pieces pieces,
+                                       std::vector<ConormalSide> sides) {
+  WillmorePattern p;
+  p.pieces = std::move(pieces);
+  p.sides = std::move(sides);
+  const std::vector<char> moving = moving_vertices(t);
+  const int V = t.num_vertices();
+  p.x_block.assign(V, -1);
+  p.y_block_interior.assign(V, -1);
+  for (int v = 0; v < V; ++v)
+    if (moving[v]) {
+      p.x_block[v] = p.num_blocks++;
+      p.y_block_interior[v] = p.num_blocks++;
+    }
+  std::map<std::pair<int, int>, int> side_of;
+  for (const ConormalSide& s : p.sides) {
+    p.side_block.push_back(p.num_blocks);
+    side_of[{s.vertex, s.piece}] = p.num_blocks++;
+  }
+  auto y_block = [&](int v, int piece) {
+    if (p.y_block_interior[v] >= 0) return p.y_block_interior[v];
+    auto it = side_of.find({v, piece});
+    return it == side_of.end() ? -1 : it->second;
+  };
+  // Block pattern.
+  std::vector<std::vector<int>> row(p.num_blocks);
+  for (int e = 0; e < table.num_elements; ++e) {
+    const int n = table.support_size(e), piece = p.pieces.face_piece[e];
+    const int* s = table.element_support(e);
+    for (int a = 0; a < n; ++a) {
+      const int xa = p.x_block[s[a]], ya = y_block(s[a], piece);
+      for (int b = 0; b < n; ++b) {
+        const int xb = p.x_block[s[b]], yb = y_block(s[b], piece);
+        if (xa >= 0 && xb >= 0) row[xa].push_back(xb);
+        if (xa >= 0 && yb >= 0) row[xa].push_back(yb);
+        if (ya >= 0 && xb >= 0) row[ya].push_back(xb);
+        if (ya >= 0 && yb >= 0) row[ya].push_back(yb);
+      }
+    }
+  }
+  for (auto& r : row) {
+    std::sort(r.begin(), r.end());
+    r.erase(std::unique(r.begin(), r.end()), r.end());
+  }
+  // Scalar CSR with full 3x3 blocks: row 3R + r holds 3 columns per block of block row R.
+  const int N = 3 * p.num_blocks;
+  std::vector<int> outer(N + 1, 0), inner;
+  for (int R = 0; R < p.num_blocks; ++R)
+    for (int r = 0; r < 3; ++r) {
+      for (int C : row[R])
+        for (int c = 0; c < 3; ++c) inner.push_back(3 * C + c);
+      outer[3 * R + r + 1] = static_cast<int>(inner.size());
+    }
+  p.matrix.resize(N, N);
+  p.matrix.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
+  std::copy(outer.begin(), outer.end(), p.matrix.outerIndexPtr());
+  std::copy(inner.begin(), inner.end(), p.matrix.innerIndexPtr());
+  std::fill(p.matrix.valuePtr(), p.matrix.valuePtr() + inner.size(), 0.0);
+  // Scatter: position of each block within its block row.
+  auto position = [&](int R, int C) {
+    if (R < 0 || C < 0) return -1;
+    return static_cast<int>(std::lower_bound(row[R].begin(), row[R].end(), C) - row[R].begin());
+  };
+  p.scatter_first.push_back(0);
+  for (int e = 0; e < table.num_elements; ++e) {
+    const int n = table.support_size(e), piece = p.pieces.face_piece[e];
+    const int* s = table.element_support(e);
+    for (int a = 0; a < n; ++a) {
+      const int xa = p.x_block[s[a]], ya = y_block(s[a], piece);
+      for (int b = 0; b < n; ++b) {
+        const int xb = p.x_block[s[b]], yb = y_block(s[b], piece);
+        p.scatter.push_back(position(xa, xb));
+        p.scatter.push_back(position(xa, yb));
+        p.scatter.push_back(position(ya, xb));
+        p.scatter.push_back(position(ya, yb));
+      }
+    }
+    p.scatter_first.push_back(p.scatter.size());
+  }
+  p.y_of_support.resize(table.support.size());
+  for (int e = 0; e < table.num_elements; ++e)
+    for (int a = table.support_first[e]; a < table.support_first[e + 1]; ++a)
+      p.y_of_support[a] = y_block(table.support[a], p.pieces.face_piece[e]);
+  return p;
+}
+
+WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern)
+    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks), solution_(3 * pattern.num_blocks) {}
+
+void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
+  std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
+  rhs_.setZero();
+  const WillmorePattern& p = pattern_;
+  // Boundary integrals: ½ b on the rows of the sides' 𝐇 blocks.
+  for (std::size_t i = 0; i < p.sides.size(); ++i) rhs_.segment<3>(3 * p.side_block[i]) += 0.5 * p.sides[i].integral;
+
+  for (int e = 0; e < table_.num_elements; ++e) {
+    const int n = table_.support_size(e);
+    const int* s = table_.element_support(e);
+    const int* y_of = p.y_of_support.data() + table_.support_first[e];
+    const std::size_t nn = static_cast<std::size_t>(n) * n;
+    mass_.assign(nn, 0.0);
+    stiff_.assign(nn, 0.0);
+    coupling_.assign(nn, Eigen::Matrix3d::Zero());
+    gs_.resize(n);
+    gt_.resize(n);
+    for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
+      const KnotGeometry& G = geometry[q];
+      const double* phi = table_.basis(q, e, kValue);
+      const double* ps = table_.basis(q, e, kDs);
+      const double* pt = table_.basis(q, e, kDt);
+      const double curvature = 2 * (G.H * G.H - G.K);
+      const Eigen::Matrix3d nn_t = G.n * G.n.transpose();
+      for (int a = 0; a < n; ++a) {
+        gs_[a] = G.dA * (G.inv11 * ps[a] + G.inv12 * pt[a]);
+        gt_[a] = G.dA * (G.inv12 * ps[a] + G.inv22 * pt[a]);
+      }
+      for (int a = 0; a < n; ++a) {
+        const double ma = G.dA * phi[a];
+        for (int b = 0; b < n; ++b) {
+          const std::size_t ab = static_cast<std::size_t>(a) * n + b;
+          const double m = ma * phi[b], l = gs_[a] * ps[b] + gt_[a] * pt[b];
+          mass_[ab] += m;
+          stiff_[ab] += l;
+          coupling_[ab] += (curvature * m - l) * nn_t;
+        }
+      }
+    }
+    const int* k = p.scatter.data() + p.scatter_first[e];
+    for (int a = 0; a < n; ++a) {
+      const int xa = p.x_block[s[a]], ya = y_of[a];
+      for (int b = 0; b < n; ++b) {
+        const std::size_t ab = static_cast<std::size_t>(a) * n + b;
+        const int* kab = k + 4 * ab;
+        const double m = mass_[ab], l = stiff_[ab];
+        const bool b_moves = p.x_block[s[b]] >= 0;
+        if (xa >= 0) {
+          if (kab[0] >= 0)
+            for (int r = 0; r < 3; ++r) A_.valuePtr()[slot(xa, kab[0], r, r)] += m;
+          if (kab[1] >= 0)
+            for (int r = 0; r < 3; ++r)
+              for (int c = 0; c < 3; ++c) A_.valuePtr()[slot(xa, kab[1], r, c)] += tau * coupling_[ab](r, c);
+          if (b_moves) rhs_.segment<3>(3 * xa) += m * X.row(s[b]).transpose();
+        }
+        if (ya >= 0) {
+          if (kab[2] >= 0)
+            for (int r = 0; r < 3; ++r) A_.valuePtr()[slot(ya, kab[2], r, r)] += 0.5 * l;
+          if (kab[3] >= 0)
+            for (int r = 0; r < 3; ++r) A_.valuePtr()[slot(ya, kab[3], r, r)] += m;
+          if (!b_moves) rhs_.segment<3>(3 * ya) -= 0.5 * l * X.row(s[b]).transpose();
+        }
+      }
+    }
+  }
+}
+
+SolveReport WillmoreStepper::solve(Points& X) {
+  SolveReport report;
+  if (pattern_.num_blocks == 0) return report;
+  // Sparse LU with the column ordering analysed once: the block system is indefinite and
+  // non-symmetric, and incomplete-LU preconditioned BiCGSTAB stalled on it beyond small meshes.
+  colmajor_ = A_;
+  if (!analysed_) {
+    direct_.analyzePattern(colmajor_);
+    analysed_ = true;
+  }
+  direct_.factorize(colmajor_);
+  if (direct_.info() != Eigen::Success) throw NumericalError("the Willmore system is singular: " + direct_.lastErrorMessage());
+  solution_ = direct_.solve(rhs_);
+  report.iterations = 1;
+  if (!solution_.allFinite()) throw NumericalError("the Willmore step produced non-finite values");
+  const double b = rhs_.norm();
+  report.residual = b > 0 ? (A_ * solution_ - rhs_).norm() / b : 0;
+  for (int v = 0; v < static_cast<int>(pattern_.x_block.size()); ++v)
+    if (pattern_.x_block[v] >= 0) X.row(v) = solution_.segment<3>(3 * pattern_.x_block[v]).transpose();
+  return report;
+}
+
+}  // namespace subflow

@@ -1,0 +1,73 @@
+#pragma once
+// Willmore flow by subdivision finite elements (seed eqs. (1)–(2), ENGINE.md §6.2), the mixed
+// form with the mean-curvature vector 𝐇 = H n as a second unknown:
+//   (W1) ∫ x_t φ dA − ∫ [nᵀ(∇φ ⊙ ∇𝐇)] n dA + ∫ 2(H² − K) φ (nᵀ𝐇) n dA = 0   φ interior
+//   (W2) ∫ 𝐇 ψ dA + ½ ∫ (∇x)ᵀ∇ψ dA − ½ ∫_∂S n_c ψ ds = 0                    ψ ∈ A
+// semi-implicit in time (geometry frozen at step k, the nonlinear term linearised as
+// 2(H_k² − K_k) n_k n_kᵀ 𝐇^{k+1}), giving one non-symmetric block system per step
+//   [ M_II ⊗ I3      τ (C − B)_IA ] [X]   [ (M_II ⊗ I3) X^k                ]
+//   [ ½ L_AI ⊗ I3    M_AA ⊗ I3    ] [Y] = [ ½ b_A − ½ (L_AB ⊗ I3) X_B       ]
+// with B_ij = ∫⟨∇φ_i,∇φ_j⟩ n nᵀ dA and C_ij = ∫ 2(H² − K) φ_i φ_j n nᵀ dA. A = the interior
+// vertices plus the curve vertices (per piece) with a prescribed co-normal; on curve sides
+// without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero co-normal).
+// Solved by sparse LU with the ordering analysed once per run (the seed uses GMRES; incomplete-LU
+// preconditioned BiCGSTAB stalled on this indefinite system beyond small meshes).
+
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+#include <vector>
+
+#include "engine/fem/basis_table.h"
+#include "engine/fem/knot_geometry.h"
+#include "engine/flow/mean_curvature_flow.h"
+#include "engine/flow/pieces.h"
+
+namespace subflow {
+
+/// Unknown blocks, the 3x3-block pattern and the scatter map. Depends on the topology and on
+/// which curve sides carry co-normals.
+struct WillmorePattern {
+  int num_blocks = 0;  // 3 scalar unknowns each
+  std::vector<int> x_block;  // per vertex: block of its position unknown, or -1 (fixed)
+  std::vector<int> y_block_interior;  // per vertex: block of its 𝐇 unknown if interior, else -1
+  std::vector<ConormalSide> sides;    // curve sides with co-normals: their 𝐇 blocks follow
+  std::vector<int> side_block;        // per side
+  Pieces pieces;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> matrix;  // full 3x3 blocks
+  std::vector<int> y_of_support;      // parallel to BasisTable::support: 𝐇 block of (a, piece of e), or -1
+  /// Per element: for each (a, b) of its support, 4 block positions k (XX, XY, YX, YY) within
+  /// block row of a, or -1.
+  std::vector<std::size_t> scatter_first;
+  std::vector<int> scatter;
+};
+
+WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& table, Pieces pieces,
+                                       std::vector<ConormalSide> sides);
+
+class WillmoreStepper {
+ public:
+  WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern);
+
+  void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
+  /// Solves and writes the moving vertices into X.
+  SolveReport solve(Points& X);
+
+ private:
+  /// Slot of scalar entry (3 R + r, 3 C + c) where C is the k-th block of block row R.
+  int slot(int R, int k, int r, int c) const {
+    return A_.outerIndexPtr()[3 * R + r] + 3 * k + c;
+  }
+
+  const BasisTable& table_;
+  const WillmorePattern& pattern_;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> A_;
+  Eigen::VectorXd rhs_, solution_;
+  Eigen::SparseMatrix<double> colmajor_;
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> direct_;
+  bool analysed_ = false;
+  std::vector<double> mass_, stiff_, curv_, gs_, gt_;
+  std::vector<Eigen::Matrix3d> coupling_;  // per (a, b): Σ (2(H²−K) φ_a φ_b − ⟨∇φ_a,∇φ_b⟩) dA n nᵀ
+};
+
+}  // namespace subflow

@@ -1,0 +1,55 @@
+#include "server/logging.h"
+
+#include <atomic>
+#include <chrono>
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "api/job_registry.h"
+
+namespace subflow {
+namespace {
+
+std::atomic<bool> json_format{false};
+
+std::shared_ptr<spdlog::logger> logger() {
+  auto l = spdlog::get("subflow");
+  if (!l) {
+    l = spdlog::stdout_logger_mt("subflow");
+    l->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
+  }
+  return l;
+}
+
+}  // namespace
+
+void setup_logging(std::string_view level, std::string_view format) {
+  auto l = logger();
+  json_format = format == "json";
+  l->set_pattern(json_format ? "%v" : "%Y-%m-%dT%H:%M:%S.%e %l %v");
+  l->set_level(spdlog::level::from_str(std::string(level)));
+  l->flush_on(spdlog::level::info);
+}
+
+void log_event(LogLevel level, std::string_view message, const nlohmann::json& fields) {
+  auto l = logger();
+  const spdlog::level::level_enum lv = level == LogLevel::Debug  ? spdlog::level::debug
+                                       : level == LogLevel::Info ? spdlog::level::info
+                                       : level == LogLevel::Warn ? spdlog::level::warn
+                                                                 : spdlog::level::err;
+  if (!l->should_log(lv)) return;
+  if (json_format) {
+    nlohmann::json line = {{"time", format_timestamp(std::chrono::system_clock::now())},
+                           {"level", spdlog::level::to_string_view(lv).data()},
+                           {"msg", message}};
+    for (const auto& [k, v] : fields.items()) line[k] = v;
+    l->log(lv, "{}", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  } else {
+    std::string text(message);
+    for (const auto& [k, v] : fields.items()) text += " " + k + "=" + (v.is_string() ? v.get<std::string>() : v.dump());
+    l->log(lv, "{}", text);
+  }
+}
+
+}  // namespace subflow

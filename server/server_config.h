@@ -1,0 +1,48 @@
+#pragma once
+// `subflow serve` settings (API.md "Server settings"): every flag also an environment variable
+// SUBFLOW_<NAME> (upper case, '-' as '_'); flags win over the environment.
+
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace subflow {
+
+struct ServerConfig {
+  std::string host = "127.0.0.1";           // --host; the container uses 0.0.0.0
+  unsigned short port = 8080;               // --port; 0 = an ephemeral port (logged)
+  std::size_t workers = 2;                  // --workers: jobs running at once
+  std::size_t queue_capacity = 16;          // --queue-capacity: queued jobs beyond the running ones
+  std::size_t cache_bytes = 512u << 20;     // --cache-bytes: basis cache byte limit (k/M/G suffixes)
+  std::size_t max_body_bytes = 16u << 20;   // --max-body-bytes: larger requests get 413
+  std::chrono::seconds job_time_limit{600}; // --job-time-limit: per job (s/m/h suffixes; 0 = none)
+  std::chrono::seconds result_ttl{3600};    // --result-ttl: results are dropped this long after finishing
+  std::chrono::seconds shutdown_grace{10};  // --shutdown-grace: running jobs may finish this long on SIGTERM
+  std::string log_level = "info";           // --log-level: trace|debug|info|warn|error|off
+  std::string log_format = "text";          // --log-format: text|json
+  std::string api_key;                      // --api-key: then /v1 needs Authorization: Bearer KEY
+  std::vector<std::string> cors_origins;    // --cors-origins: comma-separated allowed origins, or *
+  std::size_t io_threads = 1;               // --io-threads: threads running the sockets
+  std::chrono::seconds idle_timeout{30};    // --idle-timeout: keep-alive and read/write timeout
+  std::chrono::milliseconds sse_keepalive{15000};  // --sse-keepalive: comment lines on quiet streams
+};
+
+/// The usage text of `subflow serve`.
+std::string_view serve_usage();
+
+/// Parses flags after "serve" over the environment (`getenv` looks a SUBFLOW_* name up).
+/// \throws std::invalid_argument naming the flag or variable and the bad value.
+ServerConfig parse_server_config(std::span<const std::string_view> args,
+                                 const std::function<std::optional<std::string>(const std::string&)>& getenv);
+
+/// "512M" → 536870912 (k, M, G binary suffixes; plain bytes otherwise).
+std::optional<std::size_t> parse_bytes(std::string_view s);
+/// "90" or "90s" → 90 s, "5m", "2h", "250ms" (rounded up to whole seconds is not done: ms kept).
+std::optional<std::chrono::milliseconds> parse_duration(std::string_view s);
+
+}  // namespace subflow

@@ -1,0 +1,129 @@
+// Willmore flow with co-normal boundary control (seed eqs. (1)–(2), ENGINE.md §6.2, §10.6).
+#include "engine/flow/willmore_flow.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <numbers>
+
+#include "engine/core/errors.h"
+#include "engine/flow/flow_run.h"
+#include "engine/mesh/build_topology.h"
+#include "engine/subdivision/tessellation.h"
+#include "tests/corpus/corpus.h"
+
+namespace subflow {
+namespace {
+
+FlowOptions willmore(double tau, int steps) {
+  FlowOptions o;
+  o.type = FlowType::Willmore;
+  o.time_step = tau;
+  o.max_steps = steps;
+  o.tolerance = 0;  // run all steps
+  o.quadrature_level = 1;
+  return o;
+}
+
+/// The disk's boundary ring as a closed curve with co-normals tilted alpha below the plane
+/// (outward co-normal of a cap bulging towards +z).
+ControlMesh disk_with_conormals(int around, int rings, double alpha) {
+  ControlMesh m = corpus::polar_disk(around, rings, 1.0);
+  FeatureCurve c;
+  c.closed = true;
+  for (int i = 0; i < around; ++i) {
+    const int v = m.num_vertices() - around + i;
+    c.vertices.push_back(v);
+    const Eigen::Vector3d er = Eigen::Vector3d(m.positions(v, 0), m.positions(v, 1), 0).normalized();
+    c.conormals.push_back(std::cos(alpha) * er - std::sin(alpha) * Eigen::Vector3d::UnitZ());
+  }
+  m.curves.push_back(c);
+  return m;
+}
+
+TEST(WillmoreFlow, PlaneWithoutOrWithInPlaneConormalsIsStationary) {
+  for (double alpha : {-1.0, 0.0}) {  // -1: no co-normals (Navier); 0: in-plane co-normals
+    ControlMesh m = alpha < 0 ? corpus::polar_disk(16, 4, 1.0) : disk_with_conormals(16, 4, alpha);
+    const Topology t = build_topology(m);
+    const FlowResult r = run_flow(t, m.positions, m.curves, willmore(0.01, 5));
+    ASSERT_EQ(r.stop, StopReason::MaxSteps) << r.message;
+    // The normal projection n nᵀ in B and C removes the in-plane part of 𝐇: nothing moves.
+    EXPECT_LT((r.X - m.positions).cwiseAbs().maxCoeff(), 1e-12) << alpha;
+    EXPECT_LT(r.final_metrics.willmore_energy, 1e-20);
+  }
+}
+
+TEST(WillmoreFlow, TiltedConormalsMakeASphericalCap) {
+  // A unit disk with co-normals tilted by 30 degrees flows to the cap of the sphere of radius
+  // 1/sin 30° = 2: depth (1 - cos 30°)/sin 30° = 0.267949. Prototype: 0.2723 with 89 vertices.
+  const double alpha = std::numbers::pi / 6, exact = (1 - std::cos(alpha)) / std::sin(alpha);
+  double previous = 1;
+  for (auto [around, rings] : {std::pair{16, 4}, std::pair{24, 6}}) {
+    const ControlMesh m = disk_with_conormals(around, rings, alpha);
+    const Topology t = build_topology(m);
+    const FlowResult r = run_flow(t, m.positions, m.curves, willmore(0.002, 100));
+    ASSERT_EQ(r.stop, StopReason::MaxSteps) << r.message;
+    const Tessellation tess = limit_tessellation(t, r.X, 2);
+    const double depth = tess.positions.col(2).maxCoeff();
+    const double error = std::abs(depth - exact) / exact;
+    std::cout << m.num_vertices() << " vertices: cap depth " << depth << " (exact " << exact << ", error " << error << "), W "
+              << r.final_metrics.willmore_energy << " (exact " << 2 * std::numbers::pi * (1 - std::cos(alpha)) << ")\n";
+    EXPECT_GT(depth, 0);  // the outward co-normal convention: tilted down, bulging up
+    EXPECT_LT(error, 0.04);
+    EXPECT_LT(error, previous);
+    previous = error;
+  }
+}
+
+TEST(WillmoreFlow, NavierTubeGivesTheCatenoidOfMeanCurvatureFlow) {
+  const ControlMesh m = corpus::catenoid_tube(16, 4, 1.0, 0.4, true);
+  const Topology t = build_topology(m);
+  const FlowResult w = run_flow(t, m.positions, willmore(0.01, 200));
+  ASSERT_EQ(w.stop, StopReason::MaxSteps) << w.message;
+  FlowOptions o = willmore(10, 300);
+  o.type = FlowType::MeanCurvature;
+  const FlowResult mcf = run_flow(t, m.positions, o);
+  const double exact = corpus::catenoid_area(1.0, 0.4);
+  std::cout << "Navier tube: area " << w.final_metrics.area << ", MCF " << mcf.final_metrics.area << ", catenoid " << exact << "\n";
+  // Measured 3e-5 apart; the discretisation error of either is 2e-5..5e-5.
+  EXPECT_NEAR(w.final_metrics.area, mcf.final_metrics.area, 1e-4 * exact);
+  EXPECT_NEAR(w.final_metrics.area, exact, 1e-4 * exact);
+  for (std::size_t i = 1; i + 1 < w.history.size(); ++i)
+    EXPECT_LE(w.history[i].willmore_energy, w.history[i - 1].willmore_energy * (1 + 1e-9)) << "step " << i;
+}
+
+TEST(WillmoreFlow, EnergyDecreasesOnOpenSurfacesWithSmallSteps) {
+  for (const char* name : {"hybrid_sheet_6x4_perturbed", "quad_grid_5x3_perturbed", "tri_grid_5x4_perturbed"}) {
+    ControlMesh m = corpus::by_name(name);
+    for (int v = 0; v < m.num_vertices(); ++v) m.positions(v, 2) += 0.2 * std::sin(3 * m.positions(v, 0)) * std::cos(2 * m.positions(v, 1));
+    const FlowResult r = run_flow(build_topology(m), m.positions, willmore(1e-4, 20));
+    ASSERT_EQ(r.stop, StopReason::MaxSteps) << name << ": " << r.message;
+    for (std::size_t i = 1; i + 1 < r.history.size(); ++i)
+      EXPECT_LE(r.history[i].willmore_energy, r.history[i - 1].willmore_energy * (1 + 1e-9)) << name << " step " << i;
+  }
+}
+
+TEST(WillmoreFlow, IncompatibleConormalsAtACornerAreRejected) {
+  ControlMesh m = corpus::quad_grid(4, 4, 1.0);
+  // Two boundary curves meeting at corner 0: the bottom edge and the left edge.
+  FeatureCurve bottom, left;
+  for (int i = 0; i <= 4; ++i) bottom.vertices.push_back(i), left.vertices.push_back(5 * i);
+  for (int i = 0; i <= 4; ++i) {
+    bottom.conormals.push_back(Eigen::Vector3d(0, -1, 0));
+    left.conormals.push_back(Eigen::Vector3d(-1, 0, 0));
+  }
+  left.conormals[0] = Eigen::Vector3d(-1, 0, -1);  // 45 degrees out of the sheet's plane
+  m.curves = {bottom, left};
+  const Topology t = build_topology(m);
+  try {
+    run_flow(t, m.positions, m.curves, willmore(0.01, 1));
+    FAIL() << "expected InvalidInputError";
+  } catch (const InvalidInputError& e) {
+    EXPECT_EQ(e.pointer(), "/curves/1/conormals");
+    EXPECT_NE(std::string(e.what()).find("out of the plane"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace subflow
