@@ -7,10 +7,7 @@
 #include "tests/corpus/corpus.h"
 
 namespace subflow::corpus {
-namespace {
 
-/// Mean distance from the axis of the periodic cubic B-spline whose control points lie on a
-/// regular n-gon of radius 1, averaged over the curve parameter.
 double bspline_mean_radius(int n) {
   const double a = 2 * std::numbers::pi / n;
   const int samples = 2000;
@@ -26,8 +23,6 @@ double bspline_mean_radius(int n) {
   }
   return sum / samples;
 }
-
-}  // namespace
 
 ControlMesh catenoid_tube(int around, int along, double R, double h, bool hybrid) {
   ControlMesh m;

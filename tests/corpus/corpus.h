@@ -28,6 +28,10 @@ std::vector<NamedMesh> pure_triangles();
 std::vector<NamedMesh> hybrids();
 
 // --- Minimal-surface test cases -------------------------------------------------------------
+/// Mean distance from the axis of the periodic cubic B-spline whose control points lie on a
+/// regular n-gon of radius 1, averaged over the curve parameter.
+double bspline_mean_radius(int n);
+
 /// An open tube between two coaxial circles of radius R at z = -h and z = +h, with `around`
 /// vertices per ring and `along` bands. hybrid: one half of the tube (by angle) quads, the
 /// other half triangles, meeting along two lines of regular 2-quad + 3-triangle vertices;

@@ -71,24 +71,6 @@ Evaluated evaluate(const Surface& s, int k) {
   return e;
 }
 
-/// Mean distance from the axis of the periodic cubic B-spline whose control points lie on a
-/// regular n-gon of radius 1 (as in tests/corpus/catenoid.cpp).
-double bspline_mean_radius(int n) {
-  const double a = 2 * kPi / n;
-  const int samples = 2000;
-  double sum = 0;
-  for (int i = 0; i < samples; ++i) {
-    const CubicBasis b = eval_cubic_bspline((i + 0.5) / samples);
-    double x = 0, y = 0;
-    for (int l = 0; l < 4; ++l) {
-      x += b.f[l] * std::cos((l - 1) * a);
-      y += b.f[l] * std::sin((l - 1) * a);
-    }
-    sum += std::hypot(x, y);
-  }
-  return sum / samples;
-}
-
 /// Open tube of radius r around the z axis: `around` vertices per ring, `bands` bands of
 /// height equal to the ring's edge length. Every ring is scaled by 1/bspline_mean_radius so
 /// that the limit cross-section has mean radius r. hybrid: the half 2i >= around is cut into
@@ -96,7 +78,7 @@ double bspline_mean_radius(int n) {
 /// Faces counter-clockwise seen from outside.
 ControlMesh tube(int around, int bands, double r, bool hybrid) {
   ControlMesh m;
-  const double rho = r / bspline_mean_radius(around);
+  const double rho = r / corpus::bspline_mean_radius(around);
   const double dz = 2 * kPi * r / around;
   m.positions.resize(around * (bands + 1), 3);
   for (int j = 0; j <= bands; ++j)
@@ -194,7 +176,7 @@ void check_exact_cylinder(bool hybrid) {
   for (int around : {16, 64}) {
     const Surface s = surface_of(tube(around, 6, r, hybrid));
     const Evaluated e = evaluate(s, 1);
-    const double rho = r / bspline_mean_radius(around);
+    const double rho = r / corpus::bspline_mean_radius(around);
     double worst_r = 0, worst_h = 0, worst_k = 0;
     for (const KnotGeometry& G : e.knots) {
       const auto [dr, dh] = cross_section_residual(around, r, rho, G);
