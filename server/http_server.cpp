@@ -195,6 +195,9 @@ class Session : public std::enable_shared_from_this<Session> {
       std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(server_.next_request++));
       request_id_ = buf;
     }
+    // Health probes are answered here, on the session's own executor: they are cheap and must
+    // not queue behind slow handlers (large submissions, deep renders) on the shared pool.
+    if (r.path == "/healthz" || r.path == "/readyz") return on_response(server_.api.handle(r));
     stream_.expires_never();  // the handler may take a while (parsing, rendering)
     asio::post(server_.handlers, [self = shared_from_this(), r = std::move(r)] {
       Response response = self->server_.api.handle(r);
