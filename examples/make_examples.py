@@ -94,6 +94,39 @@ def catenoid(around=32, along=8, R=1.0, h=0.4):
     }
 
 
+def spherical_cap(around=24, rings=6, alpha_degrees=30.0):
+    """A flat unit disk (a fan of triangles around the centre, rings of quads) whose boundary
+    circle carries outward co-normals tilted alpha below the plane: the Willmore flow bends it
+    into the cap of the sphere of radius 1/sin(alpha): depth (1 - cos a)/sin a = 0.267949 and
+    integral of H^2 = 2 pi (1 - cos a) = 0.841787 for 30 degrees. The seed's G1 control."""
+    alpha = math.radians(alpha_degrees)
+    scale = 1 / bspline_mean_radius(around)
+    vertices = [[0.0, 0.0, 0.0]]
+    for j in range(1, rings + 1):
+        for i in range(around):
+            a = 2 * math.pi * (i + 0.5 * (j % 2)) / around
+            r = j / rings * (scale if j == rings else 1.0)
+            vertices.append([round(r * math.cos(a), 12), round(r * math.sin(a), 12), 0.0])
+    v = lambda j, i: 1 + (j - 1) * around + i % around
+    faces = [[0, v(1, i), v(1, i + 1)] for i in range(around)]
+    for j in range(1, rings):
+        faces += [[v(j, i), v(j + 1, i), v(j + 1, i + 1), v(j, i + 1)] for i in range(around)]
+    boundary = [v(rings, i) for i in range(around)]
+    conormals = []
+    for b in boundary:
+        x, y, _ = vertices[b]
+        n = math.hypot(x, y)
+        conormals.append([round(math.cos(alpha) * x / n, 12), round(math.cos(alpha) * y / n, 12), round(-math.sin(alpha), 12)])
+    return {
+        "name": "spherical-cap",
+        "mesh": {"vertices": vertices, "faces": faces},
+        "curves": [{"vertices": boundary, "closed": True, "conormals": conormals}],
+        "flow": {"type": "willmore", "time_step": 0.002, "max_steps": 100, "tolerance": 1e-6, "quadrature_level": 1},
+        "output": {"format": "glb", "surface": "limit", "level": 3},
+    }
+
+
 if __name__ == "__main__":
     write("hybrid-saddle", hybrid_saddle())
     write("catenoid", catenoid())
+    write("spherical-cap", spherical_cap())
