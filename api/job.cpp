@@ -295,7 +295,7 @@ class JobReader {
       if (face.size() != 3 && face.size() != 4) {
         defer(pointer, "face " + std::to_string(f) + " has " + std::to_string(face.size()) +
                            " vertices; faces are triangles or quads (3 or 4 vertices)");
-        out = Face::tri(0, 1, 2);  // placeholder: never used, the deferred problem is thrown first
+        out = Face::tri(0, 1, 2);  // a stand-in, never used: the deferred problem is thrown first
       }
       mesh.faces.push_back(out);
     }

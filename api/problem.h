@@ -49,8 +49,8 @@ Problem unusable_geometry(std::string pointer, std::string detail);
 /// shutting-down 503, flow-failed (the `error` of a failed job), internal-error 500.
 Problem make_problem(int status, std::string_view slug, std::string title, std::string detail, std::string pointer = "");
 
-/// 422: a schema-valid job asking for something this build cannot do (e.g. a flow type that
-/// is not implemented yet), at `pointer`.
+/// 422: a schema-valid job asking for something this build cannot do (e.g. a flow type the
+/// engine does not offer), at `pointer`.
 Problem unsupported_option(std::string pointer, std::string detail);
 
 /// \brief A Problem thrown: what the API layer raises for any request it refuses.
