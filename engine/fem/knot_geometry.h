@@ -27,6 +27,16 @@ struct KnotGeometry {
 double mean_curvature(const Eigen::Vector3d& xs, const Eigen::Vector3d& xt, const Eigen::Vector3d& xss,
                       const Eigen::Vector3d& xst, const Eigen::Vector3d& xtt);
 
+/// dA · G⁻¹ (φ_s, φ_t) of n basis functions at one knot, into gs and gt: with it the
+/// stiffness entry ∫⟨∇φ_a, ∇φ_b⟩ dA at the knot is gs[a] φ_s[b] + gt[a] φ_t[b].
+inline void scaled_metric_gradients(const KnotGeometry& G, const double* ps, const double* pt, int n, double* gs,
+                                    double* gt) {
+  for (int a = 0; a < n; ++a) {
+    gs[a] = G.dA * (G.inv11 * ps[a] + G.inv12 * pt[a]);
+    gt[a] = G.dA * (G.inv12 * ps[a] + G.inv22 * pt[a]);
+  }
+}
+
 /// Geometry at every knot of `table` for control points X (#V(0) by 3). `out` is resized once
 /// and reused across steps. Throws NumericalError if a knot's metric is degenerate or not
 /// finite (a folded or collapsed surface).

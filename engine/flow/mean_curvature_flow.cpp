@@ -77,10 +77,7 @@ void McfStepper::assemble(const std::vector<KnotGeometry>& geometry, const Point
       const double* phi = table_.basis(q, e, kValue);
       const double* ps = table_.basis(q, e, kDs);
       const double* pt = table_.basis(q, e, kDt);
-      for (int a = 0; a < n; ++a) {  // G^-1 (phi_s, phi_t), scaled by dA
-        gs_[a] = G.dA * (G.inv11 * ps[a] + G.inv12 * pt[a]);
-        gt_[a] = G.dA * (G.inv12 * ps[a] + G.inv22 * pt[a]);
-      }
+      scaled_metric_gradients(G, ps, pt, n, gs_.data(), gt_.data());
       for (int a = 0; a < n; ++a) {  // upper triangle: both matrices are symmetric
         const double ma = G.dA * phi[a];
         double* mrow = mass_.data() + static_cast<std::size_t>(a) * n;

@@ -31,22 +31,25 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
     auto it = side_of.find({v, piece});
     return it == side_of.end() ? -1 : it->second;
   };
-  // Block pattern.
-  std::vector<std::vector<int>> row(p.num_blocks);
-  for (int e = 0; e < table.num_elements; ++e) {
-    const int n = table.support_size(e), piece = p.pieces.face_piece[e];
-    const int* s = table.element_support(e);
-    for (int a = 0; a < n; ++a) {
-      const int xa = p.x_block[s[a]], ya = y_block(s[a], piece);
-      for (int b = 0; b < n; ++b) {
-        const int xb = p.x_block[s[b]], yb = y_block(s[b], piece);
-        if (xa >= 0 && xb >= 0) row[xa].push_back(xb);
-        if (xa >= 0 && yb >= 0) row[xa].push_back(yb);
-        if (ya >= 0 && xb >= 0) row[ya].push_back(xb);
-        if (ya >= 0 && yb >= 0) row[ya].push_back(yb);
+  // Visits every (a, b) of every element with the blocks of a's and b's unknowns (or -1).
+  auto for_each_pair = [&](auto&& fn) {
+    for (int e = 0; e < table.num_elements; ++e) {
+      const int n = table.support_size(e), piece = p.pieces.face_piece[e];
+      const int* s = table.element_support(e);
+      for (int a = 0; a < n; ++a) {
+        const int xa = p.x_block[s[a]], ya = y_block(s[a], piece);
+        for (int b = 0; b < n; ++b) fn(e, xa, ya, p.x_block[s[b]], y_block(s[b], piece));
       }
     }
-  }
+  };
+  // Block pattern.
+  std::vector<std::vector<int>> row(p.num_blocks);
+  for_each_pair([&](int, int xa, int ya, int xb, int yb) {
+    if (xa >= 0 && xb >= 0) row[xa].push_back(xb);
+    if (xa >= 0 && yb >= 0) row[xa].push_back(yb);
+    if (ya >= 0 && xb >= 0) row[ya].push_back(xb);
+    if (ya >= 0 && yb >= 0) row[ya].push_back(yb);
+  });
   for (auto& r : row) {
     std::sort(r.begin(), r.end());
     r.erase(std::unique(r.begin(), r.end()), r.end());
@@ -71,21 +74,15 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
     return static_cast<int>(std::lower_bound(row[R].begin(), row[R].end(), C) - row[R].begin());
   };
   p.scatter_first.push_back(0);
-  for (int e = 0; e < table.num_elements; ++e) {
-    const int n = table.support_size(e), piece = p.pieces.face_piece[e];
-    const int* s = table.element_support(e);
-    for (int a = 0; a < n; ++a) {
-      const int xa = p.x_block[s[a]], ya = y_block(s[a], piece);
-      for (int b = 0; b < n; ++b) {
-        const int xb = p.x_block[s[b]], yb = y_block(s[b], piece);
-        p.scatter.push_back(position(xa, xb));
-        p.scatter.push_back(position(xa, yb));
-        p.scatter.push_back(position(ya, xb));
-        p.scatter.push_back(position(ya, yb));
-      }
-    }
-    p.scatter_first.push_back(p.scatter.size());
-  }
+  int current = 0;
+  for_each_pair([&](int e, int xa, int ya, int xb, int yb) {
+    for (; current < e; ++current) p.scatter_first.push_back(p.scatter.size());
+    p.scatter.push_back(position(xa, xb));
+    p.scatter.push_back(position(xa, yb));
+    p.scatter.push_back(position(ya, xb));
+    p.scatter.push_back(position(ya, yb));
+  });
+  for (; current < table.num_elements; ++current) p.scatter_first.push_back(p.scatter.size());
   p.y_of_support.resize(table.support.size());
   for (int e = 0; e < table.num_elements; ++e)
     for (int a = table.support_first[e]; a < table.support_first[e + 1]; ++a)
@@ -120,10 +117,7 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
       const double* pt = table_.basis(q, e, kDt);
       const double curvature = 2 * (G.H * G.H - G.K);
       const Eigen::Matrix3d nn_t = G.n * G.n.transpose();
-      for (int a = 0; a < n; ++a) {
-        gs_[a] = G.dA * (G.inv11 * ps[a] + G.inv12 * pt[a]);
-        gt_[a] = G.dA * (G.inv12 * ps[a] + G.inv22 * pt[a]);
-      }
+      scaled_metric_gradients(G, ps, pt, n, gs_.data(), gt_.data());
       for (int a = 0; a < n; ++a) {
         const double ma = G.dA * phi[a];
         for (int b = 0; b < n; ++b) {
