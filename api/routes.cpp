@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "api/job_runner.h"
+#include "api/static_site.h"
 #include "engine/flow/metrics_csv.h"
 #include "engine/io/gltf.h"
 
@@ -16,7 +17,9 @@ using nlohmann::json;
 
 Response not_found(const std::string& what) { return problem_response(make_problem(404, "not-found", "Not found", what)); }
 
-Response method_not_allowed(const Request& request, const std::string& allow) {
+Response method_not_allowed(const Request& request, std::string allow) {
+  // Every GET resource also answers HEAD (ApiService::handle).
+  if (allow.rfind("GET", 0) == 0) allow.insert(3, ", HEAD");
   Response r = problem_response(make_problem(405, "method-not-allowed", "Method not allowed",
                                              request.method + " is not allowed on " + request.path + " (allowed: " + allow + ")"));
   r.set_header("Allow", allow);
@@ -78,6 +81,9 @@ constexpr std::string_view kIndexHtml = R"(<!doctype html>
 <li><a href="/metrics">Prometheus metrics</a>, <a href="/healthz">/healthz</a>, <a href="/readyz">/readyz</a></li>
 </ul>
 <p>Submit a job: <code>curl -H 'Content-Type: application/json' --data @examples/catenoid.json http://HOST/v1/jobs</code></p>
+<p>The web front-end is not built, or this server was not pointed at it: run
+<code>scripts/setup &amp;&amp; scripts/build</code> (or <code>npm ci &amp;&amp; npm run build</code> in <code>web/</code>),
+then start <code>subflow serve --web-root web/dist</code> (also <code>SUBFLOW_WEB_ROOT</code>).</p>
 </body></html>
 )";
 
@@ -113,14 +119,26 @@ Response ApiService::handle(const Request& request) const {
   try {
     if (request.method == "OPTIONS") {
       response.status = 204;
-      response.set_header("Access-Control-Allow-Methods", "GET, POST, DELETE, OPTIONS");
+      response.set_header("Access-Control-Allow-Methods", "GET, HEAD, POST, DELETE, OPTIONS");
       response.set_header("Access-Control-Allow-Headers", "Authorization, Content-Type, Last-Event-ID");
       response.set_header("Access-Control-Max-Age", "600");
-      response.set_header("Allow", "GET, POST, DELETE, OPTIONS");
+      response.set_header("Allow", "GET, HEAD, POST, DELETE, OPTIONS");
     } else if ((request.path == "/v1" || request.path.rfind("/v1/", 0) == 0) && !authorized(request)) {
       response = problem_response(make_problem(401, "unauthorized", "Unauthorized",
                                                "this server needs an API key: send Authorization: Bearer KEY"));
       response.set_header("WWW-Authenticate", "Bearer realm=\"subflow\"");
+    } else if (request.method == "HEAD") {
+      // HEAD is GET without the body (RFC 9110 §9.3.2): the same status and headers, and the
+      // length the body would have had; an event stream is answered with its headers only.
+      Request get = request;
+      get.method = "GET";
+      response = route(get);
+      response.set_header("Content-Length", std::to_string(response.body.size()));
+      response.body.clear();
+      if (response.stream) {
+        response.stream.reset();
+        response.set_header("Content-Length", "0");
+      }
     } else {
       response = route(request);
     }
@@ -138,7 +156,13 @@ Response ApiService::route(const Request& request) const {
   const std::string& method = request.method;
   auto only_get = [&](auto&& f) -> Response { return method == "GET" ? f() : method_not_allowed(request, "GET"); };
 
-  if (path == "/") return only_get([] { return text_response("text/html; charset=utf-8", std::string(kIndexHtml)); });
+  if (path == "/")
+    return only_get([&] {
+      if (auto page = serve_site_file(settings_.web_root, path)) return std::move(*page);
+      Response r = text_response("text/html; charset=utf-8", std::string(kIndexHtml));
+      r.set_header("Cache-Control", "no-cache");  // a front-end built later is seen on reload
+      return r;
+    });
   if (path == "/healthz") return only_get([] { return json_response(200, R"({"status":"ok"})"); });
   if (path == "/readyz")
     return only_get([&] {
@@ -182,6 +206,9 @@ Response ApiService::route(const Request& request) const {
     const std::string tail = slash == std::string::npos ? "" : rest.substr(slash + 1);
     return job_route(request, id, tail);
   }
+  // Everything else outside /v1 may be a file of the web front-end (its scripts and styles).
+  if (method == "GET" && path != "/v1" && path.rfind("/v1/", 0) != 0)
+    if (auto file = serve_site_file(settings_.web_root, path)) return std::move(*file);
   return not_found("no resource at " + path);
 }
 

@@ -25,6 +25,7 @@
 #include "api/job_registry.h"
 #include "api/job_runner.h"
 #include "api/routes.h"
+#include "api/static_site.h"
 #include "server/logging.h"
 
 namespace subflow {
@@ -86,6 +87,7 @@ struct HttpServer::Impl {
     s.api_key = c.api_key;
     s.cors_origins = c.cors_origins;
     s.documents = std::move(documents);
+    s.web_root = c.web_root;
     return s;
   }
 
@@ -219,7 +221,12 @@ class Session : public std::enable_shared_from_this<Session> {
     res->body() = std::move(r.body);
     const bool keep = keep_alive_ && !server_.stopping;
     res->keep_alive(keep);
-    res->prepare_payload();
+    if (method_ == "HEAD" && res->body().empty() && res->count(http::field::content_length)) {
+      // The handler set the Content-Length of the GET body it left out; Beast sends no body.
+      res->content_length(std::stoull(std::string(res->at(http::field::content_length))));
+    } else {
+      res->prepare_payload();
+    }
     stream_.expires_after(server_.config.idle_timeout);
     http::async_write(stream_, *res, [self = shared_from_this(), res, keep](beast::error_code ec, std::size_t bytes) {
       self->log_access(res->result_int(), bytes);
@@ -501,6 +508,11 @@ unsigned short HttpServer::start() {
   log_event(LogLevel::Info, "listening on " + url,
             {{"port", s.bound_port}, {"workers", s.config.workers}, {"queue_capacity", s.config.queue_capacity},
              {"version", s.version}});
+  if (site_available(s.config.web_root))
+    log_event(LogLevel::Info, "web front-end at " + url + "/", {{"web_root", s.config.web_root}});
+  else
+    log_event(LogLevel::Warn, "web front-end not built: / is a placeholder page",
+              {{"web_root", s.config.web_root}, {"build_it", "scripts/build (npm ci && npm run build in web/)"}});
   return s.bound_port;
 }
 

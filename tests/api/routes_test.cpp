@@ -91,7 +91,7 @@ TEST(Routes, ProblemsForBadRequests) {
   expect_problem(s.call("GET", "/nowhere"), 404, "not-found");
   const Response put = s.call("PUT", "/v1/jobs");
   expect_problem(put, 405, "method-not-allowed");
-  EXPECT_EQ(put.header("Allow"), "GET, POST");
+  EXPECT_EQ(put.header("Allow"), "GET, HEAD, POST");
   expect_problem(s.call("GET", "/v1/jobs?limit=0"), 400, "invalid-query");
   expect_problem(s.call("GET", "/v1/jobs?state=sleeping"), 400, "invalid-query");
   json willmore = json::parse(kQuad);

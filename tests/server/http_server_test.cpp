@@ -190,6 +190,7 @@ class ServerTest : public ::testing::Test {
     beast::flat_buffer buffer;
     http::response_parser<http::string_body> parser;
     parser.body_limit(boost::none);
+    parser.skip(verb == http::verb::head);
     http::read(socket, buffer, parser);
     beast::error_code ec;
     socket.shutdown(tcp::socket::shutdown_both, ec);
@@ -449,6 +450,36 @@ TEST_F(ServerTest, KeepAliveServesSeveralRequestsOnOneConnection) {
     EXPECT_EQ(res.result_int(), 200);
     EXPECT_TRUE(res.keep_alive());
   }
+}
+
+TEST_F(ServerTest, HeadAnswersLikeGetWithoutTheBodyAndKeepsTheConnection) {
+  const HttpResult full = get("/openapi.yaml");
+  asio::io_context ioc;
+  tcp::socket socket(ioc);
+  socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
+  set_timeout(socket);
+  beast::flat_buffer buffer;
+  http::request<http::empty_body> head(http::verb::head, "/openapi.yaml", 11);
+  head.set(http::field::host, "127.0.0.1");
+  http::write(socket, head);
+  http::response_parser<http::string_body> parser;
+  parser.skip(true);  // a HEAD response has a Content-Length but no body
+  http::read(socket, buffer, parser);
+  EXPECT_EQ(parser.get().result_int(), 200);
+  EXPECT_EQ(parser.get()[http::field::content_length], std::to_string(full.body.size()));
+  EXPECT_EQ(parser.get()[http::field::content_type], "application/yaml");
+  EXPECT_TRUE(parser.get().body().empty());
+  // The next request on the same connection is read correctly (no stray body bytes).
+  http::request<http::empty_body> next(http::verb::get, "/healthz", 11);
+  next.set(http::field::host, "127.0.0.1");
+  http::write(socket, next);
+  http::response<http::string_body> res;
+  http::read(socket, buffer, res);
+  EXPECT_EQ(res.result_int(), 200);
+  EXPECT_EQ(json::parse(res.body()).at("status"), "ok");
+  // An unknown job is 404 for HEAD as for GET; a PUT lists HEAD among the allowed methods.
+  EXPECT_EQ(request(http::verb::head, "/v1/jobs/0123456789abcdef").status, 404);
+  EXPECT_EQ(request(http::verb::put, "/healthz").headers.at("allow"), "GET, HEAD");
 }
 
 TEST_F(ServerTest, ApiKeyIsEnforcedOnV1) {
