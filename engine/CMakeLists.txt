@@ -2,5 +2,9 @@
 file(GLOB_RECURSE SUBFLOW_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(subflow_engine STATIC ${SUBFLOW_ENGINE_SOURCES})
 target_include_directories(subflow_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(subflow_engine PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+# UMFPACK (SuiteSparse, Debian libsuitesparse-dev): the sparse LU of the Willmore systems.
+find_path(UMFPACK_INCLUDE_DIR suitesparse/umfpack.h REQUIRED)
+find_library(UMFPACK_LIBRARY umfpack REQUIRED)
+target_include_directories(subflow_engine PRIVATE ${UMFPACK_INCLUDE_DIR})
+target_link_libraries(subflow_engine PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${UMFPACK_LIBRARY})
 target_compile_definitions(subflow_engine PRIVATE SUBFLOW_VERSION="${PROJECT_VERSION}")

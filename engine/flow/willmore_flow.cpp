@@ -91,7 +91,7 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
 }
 
 WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern)
-    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks), solution_(3 * pattern.num_blocks) {}
+    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks) {}
 
 void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
   std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
@@ -160,20 +160,10 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
 SolveReport WillmoreStepper::solve(Points& X) {
   SolveReport report;
   if (pattern_.num_blocks == 0) return report;
-  // Sparse LU with the column ordering analysed once: the block system is indefinite and
-  // non-symmetric, and incomplete-LU preconditioned BiCGSTAB stalled on it beyond small meshes.
-  colmajor_ = A_;
-  if (!analysed_) {
-    direct_.analyzePattern(colmajor_);
-    analysed_ = true;
-  }
-  direct_.factorize(colmajor_);
-  if (direct_.info() != Eigen::Success) throw NumericalError("the Willmore system is singular: " + direct_.lastErrorMessage());
-  solution_ = direct_.solve(rhs_);
-  report.iterations = 1;
+  const StaleLuReport lu = solver_.solve(A_, rhs_, solution_);
+  report.iterations = lu.iterations;
+  report.residual = lu.residual;
   if (!solution_.allFinite()) throw NumericalError("the Willmore step produced non-finite values");
-  const double b = rhs_.norm();
-  report.residual = b > 0 ? (A_ * solution_ - rhs_).norm() / b : 0;
   for (int v = 0; v < static_cast<int>(pattern_.x_block.size()); ++v)
     if (pattern_.x_block[v] >= 0) X.row(v) = solution_.segment<3>(3 * pattern_.x_block[v]).transpose();
   return report;

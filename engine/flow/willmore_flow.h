@@ -10,18 +10,19 @@
 // with B_ij = ∫⟨∇φ_i,∇φ_j⟩ n nᵀ dA and C_ij = ∫ 2(H² − K) φ_i φ_j n nᵀ dA. A = the interior
 // vertices plus the curve vertices (per piece) with a prescribed co-normal; on curve sides
 // without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero co-normal).
-// Solved by sparse LU with the ordering analysed once per run (the seed uses GMRES; incomplete-LU
-// preconditioned BiCGSTAB stalled on this indefinite system beyond small meshes).
+// Solved by UMFPACK's sparse LU, the factors kept across steps and refined against each new
+// matrix (StaleLuSolver): the system drifts slowly with the geometry, so most steps cost a few
+// triangular solves. (The seed uses GMRES; incomplete-LU preconditioned BiCGSTAB and GMRES
+// stalled or needed 50–100 iterations on this indefinite system beyond small meshes.)
 
-#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
 #include <vector>
 
 #include "engine/fem/basis_table.h"
 #include "engine/fem/knot_geometry.h"
 #include "engine/flow/mean_curvature_flow.h"
 #include "engine/flow/pieces.h"
+#include "engine/solvers/stale_lu_solver.h"
 
 namespace subflow {
 
@@ -53,6 +54,12 @@ class WillmoreStepper {
   /// Solves and writes the moving vertices into X.
   SolveReport solve(Points& X);
 
+  /// The assembled block system (for benchmarks and tests of the solver).
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>& matrix() const { return A_; }
+  const Eigen::VectorXd& rhs() const { return rhs_; }
+  /// Fresh LU factorisations so far (the others steps refined stale factors).
+  int factorizations() const { return solver_.factorizations(); }
+
  private:
   /// Slot of scalar entry (3 R + r, 3 C + c) where C is the k-th block of block row R.
   int slot(int R, int k, int r, int c) const {
@@ -62,10 +69,8 @@ class WillmoreStepper {
   const BasisTable& table_;
   const WillmorePattern& pattern_;
   Eigen::SparseMatrix<double, Eigen::RowMajor> A_;
-  Eigen::VectorXd rhs_, solution_;
-  Eigen::SparseMatrix<double> colmajor_;
-  Eigen::SparseLU<Eigen::SparseMatrix<double>> direct_;
-  bool analysed_ = false;
+  Eigen::VectorXd rhs_, solution_;  // the solution is the next step's starting guess
+  StaleLuSolver solver_;
   std::vector<double> mass_, stiff_, curv_, gs_, gt_;
   std::vector<Eigen::Matrix3d> coupling_;  // per (a, b): Σ (2(H²−K) φ_a φ_b − ⟨∇φ_a,∇φ_b⟩) dA n nᵀ
 };

@@ -1,0 +1,77 @@
+#pragma once
+// Solves a sequence of sparse systems A_k x = b_k whose matrices drift slowly (one per time
+// step of a flow) with one LU factorisation kept across many of them: BiCGSTAB preconditioned
+// by the stale factors, started from the caller's guess (the previous step's solution). While
+// A_k is close to the factored matrix, the preconditioned operator is close to the identity
+// and a step costs one or two iterations (a few matrix-vector products and triangular solves)
+// instead of a factorisation. A solve whose first iterations with the stale factors do not cut
+// the residual tenfold each, or that does not converge, factors its matrix afresh at once; one
+// that needs more than `refactor_after` iterations marks the factors stale for the next solve.
+// The result is the solution of the current system to `tolerance`, not an approximation of
+// the method: only the cost depends on how stale the factors are.
+
+#include <Eigen/Core>
+#include <Eigen/IterativeLinearSolvers>
+
+#include "engine/solvers/umfpack_lu.h"
+
+namespace subflow {
+
+struct StaleLuOptions {
+  double tolerance = 1e-10;  // ‖b − A x‖ ≤ tolerance ‖b‖
+  int refactor_after = 3;    // BiCGSTAB iterations beyond which the next solve refactors
+  int max_iterations = 6;   // then factor the current matrix and solve again
+};
+
+struct StaleLuReport {
+  int iterations = 0;       // preconditioned BiCGSTAB iterations (two triangular solves each)
+  bool factorized = false;  // a fresh factorisation was made in this solve
+  double residual = 0;      // ‖b − A x‖ / ‖b‖ on return
+};
+
+/// The kept factors as an Eigen preconditioner (compute() does nothing: they are stale by design).
+class StaleLuPreconditioner {
+ public:
+  void set(const UmfpackLu* lu) { lu_ = lu; }
+  template <class M> StaleLuPreconditioner& analyzePattern(const M&) { return *this; }
+  template <class M> StaleLuPreconditioner& factorize(const M&) { return *this; }
+  template <class M> StaleLuPreconditioner& compute(const M&) { return *this; }
+  Eigen::ComputationInfo info() const { return Eigen::Success; }
+  template <class Rhs> Eigen::VectorXd solve(const Eigen::MatrixBase<Rhs>& b) const {
+    Eigen::VectorXd x;
+    lu_->solve(b.eval(), x);
+    return x;
+  }
+
+ private:
+  const UmfpackLu* lu_ = nullptr;
+};
+
+class StaleLuSolver {
+ public:
+  using Matrix = UmfpackLu::Matrix;
+  explicit StaleLuSolver(StaleLuOptions options = {});
+
+  /// Solves a x = b, starting from x (zeros if its size is wrong).
+  /// \throws NumericalError if the matrix is singular or even fresh factors do not reach
+  ///         the tolerance.
+  StaleLuReport solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+
+  int factorizations() const { return factorizations_; }
+  std::size_t factor_nonzeros() const { return lu_.factor_nonzeros(); }
+
+ private:
+  static constexpr int kProbeIterations = 2;
+  /// One preconditioned BiCGSTAB run from x; true if it reached the tolerance.
+  bool iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, StaleLuReport& report);
+  void factor_and_solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, StaleLuReport& report);
+
+  StaleLuOptions options_;
+  UmfpackLu lu_;
+  bool stale_ = true;
+  int factorizations_ = 0;
+  Eigen::BiCGSTAB<Matrix, StaleLuPreconditioner> krylov_;
+  Eigen::VectorXd residual_;
+};
+
+}  // namespace subflow

@@ -1,0 +1,96 @@
+#include "engine/solvers/umfpack_lu.h"
+
+#include <suitesparse/umfpack.h>
+
+#include <mutex>
+#include <string>
+
+#include "engine/core/errors.h"
+
+// OpenBLAS, when it is the BLAS UMFPACK links, starts a thread per core for each dense update;
+// flows run one per worker thread already, so BLAS is kept to the calling thread. Weak: absent
+// with other BLAS implementations.
+extern "C" void openblas_set_num_threads(int) __attribute__((weak));
+
+namespace subflow {
+namespace {
+
+void single_threaded_blas() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (openblas_set_num_threads) openblas_set_num_threads(1);
+  });
+}
+
+static_assert(sizeof(UmfpackLu::Matrix::StorageIndex) == sizeof(int), "UMFPACK's di interface takes int indices");
+
+std::string status_text(int status) {
+  switch (status) {
+    case UMFPACK_WARNING_singular_matrix: return "the matrix is singular";
+    case UMFPACK_ERROR_out_of_memory: return "out of memory";
+    case UMFPACK_ERROR_invalid_matrix: return "invalid matrix";
+    default: return "UMFPACK status " + std::to_string(status);
+  }
+}
+
+}  // namespace
+
+UmfpackLu::UmfpackLu() {
+  single_threaded_blas();
+  umfpack_di_defaults(control_);
+  // No refinement inside UMFPACK: its refinement repeats a matrix-vector product and a solve
+  // that the caller (StaleLuSolver) does anyway, against the current matrix rather than the
+  // factored one.
+  control_[UMFPACK_IRSTEP] = 0;
+}
+
+UmfpackLu::~UmfpackLu() {
+  free_numeric();
+  free_symbolic();
+}
+
+void UmfpackLu::free_numeric() {
+  if (numeric_) umfpack_di_free_numeric(&numeric_);
+  numeric_ = nullptr;
+}
+
+void UmfpackLu::free_symbolic() {
+  if (symbolic_) umfpack_di_free_symbolic(&symbolic_);
+  symbolic_ = nullptr;
+}
+
+void UmfpackLu::analyze(const Matrix& a) {
+  free_numeric();
+  free_symbolic();
+  matrix_ = &a;
+  rows_ = a.rows();
+  nonzeros_ = a.nonZeros();
+  const int n = static_cast<int>(a.rows());
+  // The CSR arrays of A are the CSC arrays of Aᵀ.
+  const int status = umfpack_di_symbolic(n, n, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), &symbolic_, control_, nullptr);
+  if (status != UMFPACK_OK) throw NumericalError("sparse LU analysis failed: " + status_text(status));
+}
+
+void UmfpackLu::factorize(const Matrix& a) {
+  if (!symbolic_ || matrix_ != &a || rows_ != a.rows() || nonzeros_ != a.nonZeros()) analyze(a);
+  free_numeric();
+  const int status = umfpack_di_numeric(a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), symbolic_, &numeric_, control_, nullptr);
+  if (status != UMFPACK_OK) {
+    free_numeric();
+    throw NumericalError("sparse LU factorisation failed: " + status_text(status));
+  }
+  int lnz = 0, unz = 0, rows = 0, cols = 0, udiag = 0;
+  umfpack_di_get_lunz(&lnz, &unz, &rows, &cols, &udiag, numeric_);
+  factor_nonzeros_ = static_cast<std::size_t>(lnz) + static_cast<std::size_t>(unz);
+}
+
+void UmfpackLu::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
+  if (!numeric_) throw NumericalError("sparse LU solve before factorisation");
+  x.resize(b.size());
+  // The factored matrix is Aᵀ: solving (Aᵀ)ᵀ x = b is UMFPACK's transposed system.
+  // Without refinement UMFPACK does not read the matrix: the caller may have reassembled it.
+  const int status = umfpack_di_solve(UMFPACK_At, nullptr, nullptr, nullptr, x.data(), b.data(), numeric_, control_, nullptr);
+  if (status != UMFPACK_OK) throw NumericalError("sparse LU solve failed: " + status_text(status));
+}
+
+}  // namespace subflow

@@ -1,0 +1,52 @@
+#pragma once
+// Sparse LU of a row-major (CSR) matrix by UMFPACK (SuiteSparse), the multifrontal solver of
+// Davis: several times faster than Eigen's SparseLU on the Willmore block systems, and it
+// separates the symbolic analysis (done once per sparsity pattern) from the numeric
+// factorisation (done when the values have drifted too far, see StaleLuSolver).
+//
+// CSR of A is CSC of Aᵀ, so UMFPACK factors Aᵀ and solves with its transpose: no copy of the
+// matrix is made. The factors are independent of the matrix once made: it may be reassembled
+// (same pattern) between factorize() and solve().
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <cstddef>
+
+namespace subflow {
+
+class UmfpackLu {
+ public:
+  using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+
+  UmfpackLu();
+  ~UmfpackLu();
+  UmfpackLu(const UmfpackLu&) = delete;
+  UmfpackLu& operator=(const UmfpackLu&) = delete;
+
+  /// Symbolic analysis (ordering and elimination tree) of the pattern of `a`.
+  void analyze(const Matrix& a);
+  /// Numeric factorisation of `a` (same pattern as analysed; analyses on first use).
+  /// \throws NumericalError if the matrix is singular.
+  void factorize(const Matrix& a);
+  bool factorized() const { return numeric_ != nullptr; }
+
+  /// x = A⁻¹ b with the last factorisation (no iterative refinement: StaleLuSolver refines).
+  void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
+
+  /// Nonzeros of L + U of the last factorisation.
+  std::size_t factor_nonzeros() const { return factor_nonzeros_; }
+
+ private:
+  void free_numeric();
+  void free_symbolic();
+
+  // Which matrix's pattern was analysed (identity only: the matrix is never read later).
+  const Matrix* matrix_ = nullptr;
+  Eigen::Index rows_ = 0, nonzeros_ = 0;
+  void* symbolic_ = nullptr;
+  void* numeric_ = nullptr;
+  double control_[20];
+  std::size_t factor_nonzeros_ = 0;
+};
+
+}  // namespace subflow

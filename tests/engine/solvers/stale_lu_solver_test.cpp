@@ -1,0 +1,88 @@
+// UMFPACK's LU on row-major matrices (factored as the transpose) and the stale-factor solver
+// of the Willmore steps, checked against Eigen's SparseLU as an independent direct solver.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/SparseLU>
+#include <random>
+
+#include "engine/core/errors.h"
+#include "engine/solvers/stale_lu_solver.h"
+#include "engine/solvers/umfpack_lu.h"
+
+namespace subflow {
+namespace {
+
+using Matrix = UmfpackLu::Matrix;
+
+/// A strongly non-symmetric sparse matrix with a dominant diagonal, like a 1-D convection
+/// stencil with random long-range couplings (so a transposition mistake shows).
+Matrix random_matrix(int n, unsigned seed, double drift = 0) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Triplet<double>> entries;
+  for (int i = 0; i < n; ++i) {
+    entries.emplace_back(i, i, 8 + drift * i / n);
+    if (i + 1 < n) entries.emplace_back(i, i + 1, 3.0 + drift);
+    if (i > 0) entries.emplace_back(i, i - 1, -1.0);
+    entries.emplace_back(i, (i * 7 + 3) % n, u(rng));
+  }
+  Matrix a(n, n);
+  a.setFromTriplets(entries.begin(), entries.end());
+  return a;
+}
+
+Eigen::VectorXd reference_solve(const Matrix& a, const Eigen::VectorXd& b) {
+  Eigen::SparseMatrix<double> column_major = a;
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(column_major);
+  return lu.solve(b);
+}
+
+TEST(UmfpackLu, SolvesNonSymmetricRowMajorSystemsLikeSparseLu) {
+  const Matrix a = random_matrix(400, 1);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(400, -1, 2);
+  UmfpackLu lu;
+  lu.factorize(a);
+  Eigen::VectorXd x;
+  lu.solve(b, x);
+  EXPECT_LT((x - reference_solve(a, b)).norm() / x.norm(), 1e-12);
+  EXPECT_LT((a * x - b).norm() / b.norm(), 1e-13);
+  EXPECT_GE(lu.factor_nonzeros(), static_cast<std::size_t>(a.rows()));
+}
+
+TEST(UmfpackLu, SingularMatrixIsANumericalError) {
+  Matrix a = random_matrix(50, 2);
+  for (int k = a.outerIndexPtr()[10]; k < a.outerIndexPtr()[11]; ++k) a.valuePtr()[k] = 0;  // a zero row
+  UmfpackLu lu;
+  EXPECT_THROW(lu.factorize(a), NumericalError);
+}
+
+TEST(StaleLuSolver, DriftingMatricesReuseFactorsAndMeetTheTolerance) {
+  StaleLuSolver solver;
+  Eigen::VectorXd x;
+  const int steps = 20;
+  for (int k = 0; k < steps; ++k) {
+    const Matrix a = random_matrix(600, 3, 0.01 * k);  // the values drift, the pattern stays
+    const Eigen::VectorXd b = Eigen::VectorXd::Constant(600, 1.0 + 0.001 * k);
+    const StaleLuReport report = solver.solve(a, b, x);
+    EXPECT_LE(report.residual, 1e-10) << "step " << k;
+    EXPECT_LT((a * x - b).norm() / b.norm(), 2e-10) << "step " << k;
+    EXPECT_LT((x - reference_solve(a, b)).norm() / x.norm(), 1e-9) << "step " << k;
+  }
+  EXPECT_LT(solver.factorizations(), steps / 2);  // the point of keeping the factors
+}
+
+TEST(StaleLuSolver, AMatrixFarFromTheFactorsIsFactoredAfresh) {
+  StaleLuSolver solver;
+  Eigen::VectorXd x;
+  const Eigen::VectorXd b = Eigen::VectorXd::Ones(300);
+  solver.solve(random_matrix(300, 4), b, x);
+  const Matrix far = random_matrix(300, 5, 40.0);  // other couplings, diagonal ×6
+  const StaleLuReport report = solver.solve(far, b, x);
+  EXPECT_TRUE(report.factorized);
+  EXPECT_EQ(solver.factorizations(), 2);
+  EXPECT_LT((far * x - b).norm() / b.norm(), 1e-10);
+}
+
+}  // namespace
+}  // namespace subflow
