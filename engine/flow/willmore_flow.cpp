@@ -1,6 +1,7 @@
 #include "engine/flow/willmore_flow.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "engine/core/errors.h"
@@ -104,10 +105,12 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
     const int* y_of = p.y_of_support.data() + table_.support_first[e];
-    const std::size_t nn = static_cast<std::size_t>(n) * n;
-    mass_.assign(nn, 0.0);
-    stiff_.assign(nn, 0.0);
-    coupling_.assign(nn, Eigen::Matrix3d::Zero());
+    // The element matrices are symmetric in (a, b) and n nᵀ is symmetric: accumulate the upper
+    // triangle a ≤ b only, row by row (packed), and the six distinct entries of each coupling.
+    const std::size_t packed = static_cast<std::size_t>(n) * (n + 1) / 2;
+    mass_.assign(packed, 0.0);
+    stiff_.assign(packed, 0.0);
+    for (auto& c : coupling_) c.assign(packed, 0.0);
     gs_.resize(n);
     gt_.resize(n);
     for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
@@ -116,17 +119,32 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
       const double* ps = table_.basis(q, e, kDs);
       const double* pt = table_.basis(q, e, kDt);
       const double curvature = 2 * (G.H * G.H - G.K);
-      const Eigen::Matrix3d nn_t = G.n * G.n.transpose();
+      const double nn[6] = {G.n.x() * G.n.x(), G.n.x() * G.n.y(), G.n.x() * G.n.z(),
+                            G.n.y() * G.n.y(), G.n.y() * G.n.z(), G.n.z() * G.n.z()};
       scaled_metric_gradients(G, ps, pt, n, gs_.data(), gt_.data());
+      std::size_t row = 0;
       for (int a = 0; a < n; ++a) {
-        const double ma = G.dA * phi[a];
-        for (int b = 0; b < n; ++b) {
-          const std::size_t ab = static_cast<std::size_t>(a) * n + b;
-          const double m = ma * phi[b], l = gs_[a] * ps[b] + gt_[a] * pt[b];
-          mass_[ab] += m;
-          stiff_[ab] += l;
-          coupling_[ab] += (curvature * m - l) * nn_t;
+        const double ma = G.dA * phi[a], ga = gs_[a], ha = gt_[a];
+        double* mass = mass_.data() + row - a;  // indexed by b ≥ a
+        double* stiff = stiff_.data() + row - a;
+        double* c0 = coupling_[0].data() + row - a;
+        double* c1 = coupling_[1].data() + row - a;
+        double* c2 = coupling_[2].data() + row - a;
+        double* c3 = coupling_[3].data() + row - a;
+        double* c4 = coupling_[4].data() + row - a;
+        double* c5 = coupling_[5].data() + row - a;
+        for (int b = a; b < n; ++b) {
+          const double m = ma * phi[b], l = ga * ps[b] + ha * pt[b], w = curvature * m - l;
+          mass[b] += m;
+          stiff[b] += l;
+          c0[b] += w * nn[0];
+          c1[b] += w * nn[1];
+          c2[b] += w * nn[2];
+          c3[b] += w * nn[3];
+          c4[b] += w * nn[4];
+          c5[b] += w * nn[5];
         }
+        row += n - a;
       }
     }
     const int* k = p.scatter.data() + p.scatter_first[e];
@@ -134,15 +152,21 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
       const int xa = p.x_block[s[a]], ya = y_of[a];
       for (int b = 0; b < n; ++b) {
         const std::size_t ab = static_cast<std::size_t>(a) * n + b;
+        const int lo = std::min(a, b), hi = std::max(a, b);
+        const std::size_t sym = static_cast<std::size_t>(lo) * n - static_cast<std::size_t>(lo) * (lo - 1) / 2 + (hi - lo);
         const int* kab = k + 4 * ab;
-        const double m = mass_[ab], l = stiff_[ab];
+        const double m = mass_[sym], l = stiff_[sym];
         const bool b_moves = p.x_block[s[b]] >= 0;
         if (xa >= 0) {
           if (kab[0] >= 0)
             for (int r = 0; r < 3; ++r) A_.valuePtr()[slot(xa, kab[0], r, r)] += m;
-          if (kab[1] >= 0)
+          if (kab[1] >= 0) {
+            const double c[6] = {coupling_[0][sym], coupling_[1][sym], coupling_[2][sym],
+                                 coupling_[3][sym], coupling_[4][sym], coupling_[5][sym]};
+            static constexpr int kIndex[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
             for (int r = 0; r < 3; ++r)
-              for (int c = 0; c < 3; ++c) A_.valuePtr()[slot(xa, kab[1], r, c)] += tau * coupling_[ab](r, c);
+              for (int cc = 0; cc < 3; ++cc) A_.valuePtr()[slot(xa, kab[1], r, cc)] += tau * c[kIndex[r][cc]];
+          }
           if (b_moves) rhs_.segment<3>(3 * xa) += m * X.row(s[b]).transpose();
         }
         if (ya >= 0) {
@@ -155,12 +179,38 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
       }
     }
   }
+  if (shifted_) add_diagonal_shift();
+}
+
+void WillmoreStepper::add_diagonal_shift() {
+  if (diagonal_.empty()) {
+    for (int i = 0; i < A_.outerSize(); ++i)
+      for (int k = A_.outerIndexPtr()[i]; k < A_.outerIndexPtr()[i + 1]; ++k)
+        if (A_.innerIndexPtr()[k] == i) diagonal_.push_back(k);
+    double largest = 0;
+    for (const int k : diagonal_) largest = std::max(largest, std::abs(A_.valuePtr()[k]));
+    shift_ = kSingularShift * largest;
+  }
+  for (const int k : diagonal_) A_.valuePtr()[k] += shift_;
 }
 
 SolveReport WillmoreStepper::solve(Points& X) {
   SolveReport report;
   if (pattern_.num_blocks == 0) return report;
-  const StaleLuReport lu = solver_.solve(A_, rhs_, solution_);
+  StaleLuReport lu;
+  try {
+    lu = solver_.solve(A_, rhs_, solution_);
+  } catch (const NumericalError&) {
+    if (shifted_) throw;
+    // Some control meshes have linearly dependent limit bases (the cube: the alternating sign
+    // pattern on its eight valence-3 vertices subdivides to zero), so every Galerkin matrix
+    // shares that null space and the system is singular though consistent. The dependent
+    // combinations do not move the surface; a tiny diagonal shift picks the solution without
+    // them. Kept for the rest of the run (assemble() adds it again).
+    shifted_ = true;
+    add_diagonal_shift();
+    lu = solver_.solve(A_, rhs_, solution_);
+  }
   report.iterations = lu.iterations;
   report.residual = lu.residual;
   if (!solution_.allFinite()) throw NumericalError("the Willmore step produced non-finite values");

@@ -16,6 +16,7 @@
 // stalled or needed 50–100 iterations on this indefinite system beyond small meshes.)
 
 #include <Eigen/SparseCore>
+#include <array>
 #include <vector>
 
 #include "engine/fem/basis_table.h"
@@ -67,12 +68,21 @@ class WillmoreStepper {
   }
 
   const BasisTable& table_;
+  /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
+  void add_diagonal_shift();
+  static constexpr double kSingularShift = 1e-10;  // relative to the largest diagonal entry
+
   const WillmorePattern& pattern_;
   Eigen::SparseMatrix<double, Eigen::RowMajor> A_;
+  bool shifted_ = false;
+  double shift_ = 0;
+  std::vector<int> diagonal_;  // value indices of A_'s diagonal
   Eigen::VectorXd rhs_, solution_;  // the solution is the next step's starting guess
   StaleLuSolver solver_;
-  std::vector<double> mass_, stiff_, curv_, gs_, gt_;
-  std::vector<Eigen::Matrix3d> coupling_;  // per (a, b): Σ (2(H²−K) φ_a φ_b − ⟨∇φ_a,∇φ_b⟩) dA n nᵀ
+  // Element matrices, upper triangle packed by rows: mass, stiffness, and the six distinct
+  // entries of the coupling Σ (2(H²−K) φ_a φ_b − ⟨∇φ_a,∇φ_b⟩) dA n nᵀ.
+  std::vector<double> mass_, stiff_, gs_, gt_;
+  std::array<std::vector<double>, 6> coupling_;
 };
 
 }  // namespace subflow

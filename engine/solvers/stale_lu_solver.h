@@ -62,16 +62,20 @@ class StaleLuSolver {
 
  private:
   static constexpr int kProbeIterations = 2;
+  static constexpr double kAcceptAfterFactoring = 1e-6;
   /// One preconditioned BiCGSTAB run from x; true if it reached the tolerance.
   bool iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, StaleLuReport& report);
-  void factor_and_solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, StaleLuReport& report);
+  /// Fresh factors of a and the direct solution, polished if rounding left it above the
+  /// tolerance; true if it is acceptable.
+  bool factor_and_solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, StaleLuReport& report);
+  double relative_residual(const Matrix& a, const Eigen::VectorXd& b, const Eigen::VectorXd& x);
 
   StaleLuOptions options_;
   UmfpackLu lu_;
   bool stale_ = true;
   int factorizations_ = 0;
   Eigen::BiCGSTAB<Matrix, StaleLuPreconditioner> krylov_;
-  Eigen::VectorXd residual_;
+  Eigen::VectorXd residual_, direct_;
 };
 
 }  // namespace subflow

@@ -2,6 +2,7 @@
 
 #include <suitesparse/umfpack.h>
 
+#include <cstdio>
 #include <mutex>
 #include <string>
 
@@ -74,10 +75,20 @@ void UmfpackLu::analyze(const Matrix& a) {
 void UmfpackLu::factorize(const Matrix& a) {
   if (!symbolic_ || matrix_ != &a || rows_ != a.rows() || nonzeros_ != a.nonZeros()) analyze(a);
   free_numeric();
-  const int status = umfpack_di_numeric(a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), symbolic_, &numeric_, control_, nullptr);
+  double info[UMFPACK_INFO];
+  const int status = umfpack_di_numeric(a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), symbolic_, &numeric_, control_, info);
   if (status != UMFPACK_OK) {
     free_numeric();
     throw NumericalError("sparse LU factorisation failed: " + status_text(status));
+  }
+  // UMFPACK's reciprocal condition estimate (min/max |diag U|): below the threshold the solution
+  // is dominated by rounding in a (numerically) singular direction.
+  rcond_ = info[UMFPACK_RCOND];
+  if (!(rcond_ > kSingularRcond)) {
+    free_numeric();
+    char text[120];
+    std::snprintf(text, sizeof text, "the system is numerically singular (reciprocal condition estimate %.2g)", rcond_);
+    throw NumericalError(text);
   }
   int lnz = 0, unz = 0, rows = 0, cols = 0, udiag = 0;
   umfpack_di_get_lunz(&lnz, &unz, &rows, &cols, &udiag, numeric_);

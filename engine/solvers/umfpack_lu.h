@@ -26,12 +26,17 @@ class UmfpackLu {
   /// Symbolic analysis (ordering and elimination tree) of the pattern of `a`.
   void analyze(const Matrix& a);
   /// Numeric factorisation of `a` (same pattern as analysed; analyses on first use).
-  /// \throws NumericalError if the matrix is singular.
+  /// \throws NumericalError if the matrix is singular or numerically so (rcond < kSingularRcond).
   void factorize(const Matrix& a);
   bool factorized() const { return numeric_ != nullptr; }
 
   /// x = A⁻¹ b with the last factorisation (no iterative refinement: StaleLuSolver refines).
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
+
+  /// Factorisations whose reciprocal condition estimate falls below this are refused.
+  static constexpr double kSingularRcond = 1e-13;
+  /// The reciprocal condition estimate of the last factorisation.
+  double rcond() const { return rcond_; }
 
   /// Nonzeros of L + U of the last factorisation.
   std::size_t factor_nonzeros() const { return factor_nonzeros_; }
@@ -47,6 +52,7 @@ class UmfpackLu {
   void* numeric_ = nullptr;
   double control_[20];
   std::size_t factor_nonzeros_ = 0;
+  double rcond_ = 0;
 };
 
 }  // namespace subflow

@@ -125,5 +125,50 @@ TEST(WillmoreFlow, IncompatibleConormalsAtACornerAreRejected) {
   }
 }
 
+/// A closed hybrid genus-0 control mesh that is far from round: the cuboctahedron (8 triangles,
+/// 6 quads) stretched 1.6× along x, refined `levels` times by the hybrid scheme itself.
+LevelMesh stretched_cuboctahedron(int levels) {
+  ControlMesh m = corpus::by_name("cuboctahedron");
+  m.positions.col(0) *= 1.6;
+  return refine_to_level(build_topology(m), m.positions, levels);
+}
+
+/// ENGINE.md §11: a closed hybrid surface should flow to a round sphere, ∫H² dA → 4π (the
+/// minimum over closed surfaces, Willmore's theorem). Measured here, for the closing note:
+/// the energy after the flow settles falls towards 4π under refinement and stays there.
+TEST(WillmoreFlow, ClosedHybridSurfaceFlowsTowardsTheRoundSphere) {
+  std::vector<double> excess;
+  for (int levels : {1, 2}) {
+    const LevelMesh m = stretched_cuboctahedron(levels);
+    const int steps = 400;
+    const FlowResult r = run_flow(m.topology, m.X, willmore(2e-3, steps));
+    ASSERT_EQ(r.stop, StopReason::MaxSteps) << r.message;
+    const double w0 = r.history.front().willmore_energy, w = r.final_metrics.willmore_energy;
+    // Long-run behaviour: the last quarter of the run changes the energy by little.
+    const double w_late = r.history[3 * steps / 4].willmore_energy, w_end = r.history[steps].willmore_energy;
+    std::cout << "stretched cuboctahedron, " << m.topology.num_vertices() << " vertices: W " << w0 << " -> " << w
+              << " (4pi = " << 4 * std::numbers::pi << "), last quarter " << w_late << " -> " << w_end << "\n";
+    EXPECT_LT(w, w0);
+    // The coarse mesh drifts up slowly after its minimum (tangential sliding, ENGINE.md §11);
+    // the refined one settles.
+    if (levels == 2) EXPECT_LT(std::abs(w_end - w_late), 0.01 * (w0 - 4 * std::numbers::pi));
+    excess.push_back(w - 4 * std::numbers::pi);
+  }
+  EXPECT_GT(excess[0], 0);  // 4π is the minimum: a discretisation below it would be suspect
+  EXPECT_LT(std::abs(excess[1]), 0.5 * std::abs(excess[0]));
+  EXPECT_LT(std::abs(excess[1]), 0.01 * 4 * std::numbers::pi);
+}
+
+/// The eight valence-3 vertices of a cube carry linearly dependent limit basis functions (the
+/// alternating pattern subdivides to zero), so the Galerkin system is singular though
+/// consistent: the flow must still run, and by symmetry it keeps the energy.
+TEST(WillmoreFlow, CubeWithADependentBasisStillFlows) {
+  const ControlMesh m = corpus::by_name("cube");
+  const FlowResult r = run_flow(build_topology(m), m.positions, willmore(1e-3, 30));
+  ASSERT_EQ(r.stop, StopReason::MaxSteps) << r.message;
+  EXPECT_NEAR(r.history[30].willmore_energy, r.history.front().willmore_energy, 1e-6);  // [31]: level k+1
+  EXPECT_LT(r.X.cwiseAbs().maxCoeff(), 10.0);  // no drift along the dependent combination
+}
+
 }  // namespace
 }  // namespace subflow
