@@ -358,7 +358,7 @@ class JobReader {
 // --- Text to DOM ---------------------------------------------------------------------------
 
 /// Builds the DOM like json::parse, but knows the JSON pointer of the value being read, so a
-/// number that overflows a double can be blamed on its field, and refuses duplicate members
+/// number that overflows a double is blamed on its place, and refuses duplicate members
 /// (json::parse keeps the last one silently).
 class DomBuilder final : public nlohmann::json_sax<json> {
  public:
@@ -388,12 +388,16 @@ class DomBuilder final : public nlohmann::json_sax<json> {
     return true;
   }
 
-  bool parse_error(std::size_t position, const std::string&, const nlohmann::json::exception& ex) override {
+  bool parse_error(std::size_t position, const std::string& token, const nlohmann::json::exception& ex) override {
     std::string message = ex.what();
     if (const auto end = message.find("] "); message.starts_with("[json.exception.") && end != std::string::npos)
       message.erase(0, end + 2);
     if (ex.id == 406) {  // out_of_range.406: a number that overflows a double
-      problem = overflow(value_pointer());
+      // Wherever it stands, even as a coordinate: it is not an I-JSON number (RFC 7493 §2.2),
+      // and JSON Schema validators refuse it as well (ajv: not a number), so it is a schema
+      // violation, not geometry.
+      const std::string shown = token.size() > 40 ? token.substr(0, 37) + "..." : token;
+      problem = invalid_job(value_pointer(), "the number " + shown + " is too large for a double");
     } else {
       problem = malformed_json("the body is not valid JSON (byte " + std::to_string(position) + "): " + message);
     }
@@ -441,24 +445,6 @@ class DomBuilder final : public nlohmann::json_sax<json> {
     return true;
   }
 
-  /// A coordinate is geometry (API.md: "NaN/Inf coordinate" is a 422); elsewhere a number too
-  /// large for a double is a schema violation.
-  static Problem overflow(const std::string& pointer) {
-    std::vector<std::string> tokens;
-    for (std::size_t start = 1; start <= pointer.size();) {
-      const std::size_t end = std::min(pointer.find('/', start), pointer.size());
-      tokens.push_back(pointer.substr(start, end - start));
-      start = end + 1;
-    }
-    if (tokens.size() == 4 && tokens[0] == "mesh" && tokens[1] == "vertices")
-      return unusable_geometry("/mesh/vertices/" + tokens[2],
-                               "vertex " + tokens[2] + " has a non-finite coordinate (" + pointer + " overflows a double)");
-    if (tokens.size() == 5 && tokens[0] == "curves" && (tokens[2] == "conormals" || tokens[2] == "conormals_right"))
-      return unusable_geometry("/curves/" + tokens[1] + "/" + tokens[2] + "/" + tokens[3],
-                               "co-normal is not a finite vector (" + pointer + " overflows a double)");
-    return invalid_job(pointer, "number is too large for a double");
-  }
-
   std::vector<Frame> stack_;
 };
 
@@ -486,6 +472,11 @@ Job parse_job(const nlohmann::json& body) {
   try {
     (void)build_topology(job.mesh);
   } catch (const InvalidInputError& e) {
+    // A mesh given as OBJ text has no /mesh/vertices or /mesh/faces to point at.
+    const bool from_obj = body.at("mesh").contains("obj");
+    if (from_obj && (e.pointer().starts_with("/mesh/vertices") || e.pointer().starts_with("/mesh/faces")))
+      throw ProblemError(unusable_geometry(
+          "/mesh/obj", std::string(e.what()) + " (vertices and faces are numbered from 0 in the order of the OBJ's v and f lines)"));
     throw ProblemError(unusable_geometry(e.pointer(), e.what()));
   }
   return job;

@@ -43,8 +43,9 @@ Job parse_job(const nlohmann::json& body);
 
 /// Parses `text` as JSON, then as a job (parse_job). Throws ProblemError: 400 malformed-json
 /// with the parser's byte position for text that is not JSON; a duplicate member name is a 400
-/// invalid-job (the document would be ambiguous); a number too large for a double is a 422
-/// at /mesh/vertices/i (or /curves/i/conormals/j) inside the mesh, a 400 elsewhere.
+/// invalid-job (the document would be ambiguous); so is a number too large for a double,
+/// wherever it stands (not an I-JSON number, RFC 7493 §2.2; JSON Schema validators such as ajv
+/// refuse it too), with the pointer of the number.
 Job parse_job_text(std::string_view text);
 
 /// The normalised job: every field present with its value or default, the mesh as

@@ -27,6 +27,9 @@ struct ServiceSettings {
   std::chrono::milliseconds cancel_wait{2000};
   /// The files of proto-schemas/ by name ("openapi.yaml", "job.schema.json", ...).
   std::map<std::string, std::string> documents;
+  /// The built web front-end (web/dist) served at "/" and every non-API path (api/static_site.h);
+  /// empty or without index.html: "/" is a small built-in page saying how to build it.
+  std::string web_root;
 };
 
 class ApiService {

@@ -15,5 +15,12 @@ services:
       SUBFLOW_RESULT_TTL: "1h"
       # SUBFLOW_API_KEY: "change-me"
       # SUBFLOW_CORS_ORIGINS: "https://app.example"
+    # The image's HEALTHCHECK, spelled out so `docker compose ps` reads the same here.
+    healthcheck:
+      test: ["CMD-SHELL", "curl -fsS http://127.0.0.1:8080/healthz || exit 1"]
+      interval: 15s
+      timeout: 3s
+      start_period: 5s
+      retries: 3
     stop_grace_period: 30s
     restart: unless-stopped

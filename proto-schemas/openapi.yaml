@@ -16,8 +16,9 @@ info:
     - A job whose flow stops on max_steps or the per-job time limit has succeeded (stop_reason
       says which) and has a result; diverged or collapsed → failed with a `flow-failed` error;
       an engine refusal of an option → failed with `unsupported-option`.
-    - A flow type the engine does not implement yet (e.g. willmore) is refused at submit time with
+    - A flow type the engine does not implement is refused at submit time with
       422 `unsupported-option` at /flow/type (the server asks the engine once per flow type).
+    - Every GET operation also answers HEAD (the same status and headers, no body).
     - DELETE of a running job waits up to 2 s for it to stop and answers 200 with the final
       status, or 202 with the current status if it is still stopping.
     - Result of a failed or cancelled job: 409 `no-result`; of a deleted or expired one: 410.
@@ -277,7 +278,7 @@ paths:
   /:
     get:
       operationId: index
-      summary: A short HTML page linking the documents (the web front-end comes later).
+      summary: The web front-end (the built files of web/, or --web-root DIR); without a build, a short page saying how to make one. Other GET paths outside /v1 are the front-end's files (404 problem when absent).
       security: [{}]
       responses:
         "200": { description: "HTML.", content: { text/html: { schema: { type: string } } } }

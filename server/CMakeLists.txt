@@ -20,7 +20,8 @@ list(REMOVE_ITEM SUBFLOW_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(subflow_server STATIC ${SUBFLOW_SERVER_SOURCES} ${SUBFLOW_DOCUMENTS_CPP})
 target_include_directories(subflow_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(subflow_server PUBLIC subflow_api subflow_engine Boost::headers Boost::system spdlog::spdlog Threads::Threads)
-target_compile_definitions(subflow_server PRIVATE SUBFLOW_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(subflow_server PRIVATE SUBFLOW_VERSION="${PROJECT_VERSION}"
+                                                   SUBFLOW_DEFAULT_WEB_ROOT="${PROJECT_SOURCE_DIR}/web/dist")
 
 add_executable(subflow main.cpp)
 target_link_libraries(subflow PRIVATE subflow_server)

@@ -25,7 +25,9 @@ constexpr std::string_view kUsage =
     "  --cors-origins LIST   comma-separated allowed origins for browsers, or *\n"
     "  --io-threads N        threads serving sockets (1)\n"
     "  --idle-timeout D      keep-alive / read / write timeout (30s)\n"
-    "  --sse-keepalive D     comment line on quiet event streams (15s)\n";
+    "  --sse-keepalive D     comment line on quiet event streams (15s)\n"
+    "  --web-root DIR        the built web front-end served at / (web/dist of the source tree);\n"
+    "                        without it / is a small page saying how to build the front-end\n";
 
 template <class T>
 std::optional<T> parse_int(std::string_view s) {
@@ -38,6 +40,14 @@ std::optional<T> parse_int(std::string_view s) {
 }  // namespace
 
 std::string_view serve_usage() { return kUsage; }
+
+std::string default_web_root() {
+#ifdef SUBFLOW_DEFAULT_WEB_ROOT
+  return SUBFLOW_DEFAULT_WEB_ROOT;
+#else
+  return {};
+#endif
+}
 
 std::optional<std::size_t> parse_bytes(std::string_view s) {
   std::size_t factor = 1;
@@ -112,6 +122,7 @@ ServerConfig parse_server_config(std::span<const std::string_view> args,
       if (v != "text" && v != "json") bad(what, v, "text or json");
       c.log_format = v;
     } else if (name == "api-key") c.api_key = v;
+    else if (name == "web-root") c.web_root = v;
     else if (name == "cors-origins") {
       c.cors_origins.clear();
       std::string_view rest = v;
@@ -131,7 +142,8 @@ ServerConfig parse_server_config(std::span<const std::string_view> args,
   };
   static constexpr std::string_view kNames[] = {"host", "port", "workers", "queue-capacity", "cache-bytes", "max-body-bytes",
                                                 "job-time-limit", "result-ttl", "shutdown-grace", "log-level", "log-format",
-                                                "api-key", "cors-origins", "io-threads", "idle-timeout", "sse-keepalive"};
+                                                "api-key", "cors-origins", "io-threads", "idle-timeout", "sse-keepalive",
+                                                "web-root"};
   for (std::string_view name : kNames) {
     std::string env = "SUBFLOW_";
     for (char ch : name) env += ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));

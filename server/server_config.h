@@ -13,6 +13,11 @@
 
 namespace subflow {
 
+/// The folder of the built web front-end when --web-root is not given: this source tree's
+/// web/dist (compiled in, so `build/subflow serve` finds what `scripts/build` made); the
+/// container sets SUBFLOW_WEB_ROOT=/usr/share/subflow/web instead.
+std::string default_web_root();
+
 struct ServerConfig {
   std::string host = "127.0.0.1";           // --host; the container uses 0.0.0.0
   unsigned short port = 8080;               // --port; 0 = an ephemeral port (logged)
@@ -30,6 +35,7 @@ struct ServerConfig {
   std::size_t io_threads = 1;               // --io-threads: threads running the sockets
   std::chrono::seconds idle_timeout{30};    // --idle-timeout: keep-alive and read/write timeout
   std::chrono::milliseconds sse_keepalive{15000};  // --sse-keepalive: comment lines on quiet streams
+  std::string web_root = default_web_root();       // --web-root: the built web front-end served at /
 };
 
 /// The usage text of `subflow serve`.

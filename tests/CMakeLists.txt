@@ -63,3 +63,49 @@ if(CURL_PROGRAM)
   add_test(NAME smoke.service COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/smoke $<TARGET_FILE:subflow> ${PROJECT_BINARY_DIR}/test-output/smoke)
   set_tests_properties(smoke.service PROPERTIES TIMEOUT 120)
 endif()
+
+# The code against proto-schemas/, judged by npm ajv-cli (tests/conformance/CMakeLists.txt).
+add_subdirectory(conformance)
+
+# What can be checked of docker/ without a Docker engine (scripts/lint-docker), with the built
+# binary for its runtime libraries and settings; shellcheck on the scripts when it is installed
+# (skipped otherwise).
+add_test(NAME lint.docker COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/lint-docker $<TARGET_FILE:subflow>)
+add_test(NAME lint.shell COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/lint-shell)
+set_tests_properties(lint.docker lint.shell PROPERTIES TIMEOUT 120)
+set_tests_properties(lint.shell PROPERTIES SKIP_RETURN_CODE 77)
+
+# The web front-end in headless Chromium (tests/web/e2e.mjs): the real server serving web/dist,
+# a job run from the page, the plot, the 3D view, the glb download. It needs node, Debian's
+# chromium and the npm packages of web/ and scripts/ (all installed by scripts/setup) and the
+# built front-end (scripts/build); without them it is reported as skipped, not failed, so a
+# bare configure still works. RUN_SERIAL: a browser and a server on 2 cores keep to the 60 s bound.
+find_program(NODE_PROGRAM node)
+find_program(CHROMIUM_PROGRAM NAMES chromium chromium-browser PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT CHROMIUM_PROGRAM)
+  find_program(CHROMIUM_PROGRAM NAMES chromium chromium-browser)
+endif()
+set(SUBFLOW_WEB_E2E_MISSING "")
+if(NOT NODE_PROGRAM)
+  list(APPEND SUBFLOW_WEB_E2E_MISSING "node")
+endif()
+if(NOT CHROMIUM_PROGRAM)
+  list(APPEND SUBFLOW_WEB_E2E_MISSING "chromium")
+endif()
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/web/node_modules/playwright-core)
+  list(APPEND SUBFLOW_WEB_E2E_MISSING "web/node_modules (npm ci in web/)")
+endif()
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/scripts/node_modules/gltf-validator)
+  list(APPEND SUBFLOW_WEB_E2E_MISSING "scripts/node_modules (npm ci in scripts/)")
+endif()
+if(SUBFLOW_WEB_E2E_MISSING)
+  string(REPLACE ";" ", " missing "${SUBFLOW_WEB_E2E_MISSING}")
+  message(WARNING "web.e2e will be skipped: missing ${missing}; run scripts/setup")
+  add_test(NAME web.e2e COMMAND ${CMAKE_COMMAND} -E echo "web.e2e skipped: missing ${missing}; run scripts/setup")
+  set_tests_properties(web.e2e PROPERTIES SKIP_REGULAR_EXPRESSION "skipped")
+else()
+  add_test(NAME web.e2e
+           COMMAND ${NODE_PROGRAM} ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TARGET_FILE:subflow>
+                   --web-root ${PROJECT_SOURCE_DIR}/web/dist --out ${PROJECT_BINARY_DIR}/test-output/web-e2e)
+  set_tests_properties(web.e2e PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE ENVIRONMENT "CHROMIUM=${CHROMIUM_PROGRAM}")
+endif()

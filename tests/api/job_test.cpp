@@ -384,12 +384,15 @@ TEST(ParseJobGeometry, NonFiniteCoordinate) {
   EXPECT_PROBLEM(problem_of(body), 422, "/mesh/vertices/1", "non-finite");
 }
 
-TEST(ParseJobGeometry, HugeNumberInTextIsNonFiniteCoordinate) {
+// A number that overflows a double is not an I-JSON number (RFC 7493 §2.2) and JSON Schema
+// validators refuse it (tests/conformance): a 400 at the number, even as a coordinate, and
+// reported before any geometry problem of the same document.
+TEST(ParseJobText, HugeNumberIsASchemaViolationWhereverItStands) {
   std::string text = minimal_job().dump();
   const std::string from = "[1,0,0]";  // vertex 1 as nlohmann writes it
   ASSERT_NE(text.find(from), std::string::npos) << text;
   text.replace(text.find(from), from.size(), "[1e999,0,0]");
-  EXPECT_PROBLEM(problem_of_text(text), 422, "/mesh/vertices/1", "non-finite");
+  EXPECT_PROBLEM(problem_of_text(text), 400, "/mesh/vertices/1/0", "too large");
 
   json body = full_job();
   body["curves"][0]["conormals"][2] = {0, 0, 2};
@@ -397,10 +400,25 @@ TEST(ParseJobGeometry, HugeNumberInTextIsNonFiniteCoordinate) {
   const std::string normal = "[0,0,2]";
   ASSERT_NE(text.find(normal), std::string::npos);
   text.replace(text.find(normal), normal.size(), "[0,0,-2e400]");
-  EXPECT_PROBLEM(problem_of_text(text), 422, "/curves/0/conormals/2", "finite");
+  EXPECT_PROBLEM(problem_of_text(text), 400, "/curves/0/conormals/2/2", "too large");
 
-  // Outside the geometry a number too large is a schema violation.
   EXPECT_PROBLEM(problem_of_text(R"({"flow": {"time_step": 1e999}, "mesh": {}})"), 400, "/flow/time_step", "too large");
+  EXPECT_PROBLEM(problem_of_text(R"({"mesh": {"vertices": [], "faces": [[0, 1, 7]]}, "corners": [1e400]})"), 400, "/corners/0",
+                 "too large");
+  EXPECT_PROBLEM(problem_of_text("-1e400"), 400, "", "too large");
+}
+
+TEST(ParseJobGeometry, ObjMeshProblemsPointAtTheObjText) {
+  // The document has no /mesh/vertices or /mesh/faces: the OBJ text is the place to blame.
+  const json non_finite = {{"mesh", {{"obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"}}}};
+  EXPECT_PROBLEM(problem_of(non_finite), 422, "/mesh/obj", "vertex 1 has a non-finite coordinate");
+  const json non_manifold = {{"mesh", {{"obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n"}}}};
+  EXPECT_PROBLEM(problem_of(non_manifold), 422, "/mesh/obj", "f lines");
+  // Curves and corners still point into the document.
+  json corner = non_finite;
+  corner["mesh"]["obj"] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  corner["corners"] = {7};
+  EXPECT_PROBLEM(problem_of(corner), 422, "/corners/0", "does not exist");
 }
 
 TEST(ParseJobGeometry, CurveNotAChainOfEdges) {

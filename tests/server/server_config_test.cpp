@@ -57,5 +57,13 @@ TEST(ServerConfig, BadValuesNameTheSetting) {
   EXPECT_FALSE(parse_duration("-1"));
 }
 
+TEST(ServerConfig, WebRootDefaultsToTheBuiltFrontEnd) {
+  // The source tree's web/dist, compiled in, so `build/subflow serve` finds `scripts/build`'s output.
+  EXPECT_EQ(parse({}).web_root, default_web_root());
+  EXPECT_NE(default_web_root().find("web/dist"), std::string::npos);
+  EXPECT_EQ(parse({}, {{"SUBFLOW_WEB_ROOT", "/usr/share/subflow/web"}}).web_root, "/usr/share/subflow/web");
+  EXPECT_EQ(parse({"--web-root", "/srv/site"}, {{"SUBFLOW_WEB_ROOT", "/usr/share/subflow/web"}}).web_root, "/srv/site");
+}
+
 }  // namespace
 }  // namespace subflow
