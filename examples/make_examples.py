@@ -1,24 +1,26 @@
 #!/usr/bin/env python3
 """Writes the example jobs of examples/ (each a job a user can post as is, API.md).
 
-Run from anywhere: python3 examples/make_examples.py. The files are committed; rerun after
-changing a generator here. Standard library only; deterministic (the one random mesh uses a
-fixed seed). Besides the three small checks (saddle, catenoid, spherical cap) it builds the
-seed's design examples (§5): the tri-pipe junction under three G1 conditions (Fig. 10), a
-pavilion (Fig. 9) and a roof (Fig. 8) by mean curvature flow, and a mechanical part with a
-random tri/quad mix and noise (Figs. 1, 6, 7) by Willmore flow. examples/README.md lists what
-each run gives.
+Run from anywhere: python3 examples/make_examples.py [OUT_DIR] (default: this folder). The
+files are committed; rerun after changing a generator here. Standard library only;
+deterministic (the one random mesh uses a fixed seed). Besides the three small checks
+(saddle, catenoid, spherical cap) it builds the seed's design examples (§5): the tri-pipe
+junction under three G1 conditions (Fig. 10), a pavilion (Fig. 9) and a roof (Fig. 8) by mean
+curvature flow, and a mechanical part with a random tri/quad mix and noise (Figs. 1, 6, 7) by
+Willmore flow. examples/README.md lists what each run gives.
 """
 import json
 import math
 import random
 import os
+import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+OUT = sys.argv[1] if len(sys.argv) > 1 else HERE
 
 
 def write(name, job):
-    path = os.path.join(HERE, name + ".json")
+    path = os.path.join(OUT, name + ".json")
     with open(path, "w") as f:
         json.dump(job, f, indent=1)
         f.write("\n")
@@ -127,7 +129,7 @@ def spherical_cap(around=24, rings=6, alpha_degrees=30.0):
         "name": "spherical-cap",
         "mesh": {"vertices": vertices, "faces": faces},
         "curves": [{"vertices": boundary, "closed": True, "conormals": conormals}],
-        "flow": {"type": "willmore", "time_step": 0.002, "max_steps": 100, "tolerance": 1e-6, "quadrature_level": 1},
+        "flow": {"type": "willmore", "time_step": 0.002, "max_steps": 400, "tolerance": 1e-6, "quadrature_level": 1},
         "output": {"format": "glb", "surface": "limit", "level": 3},
     }
 
@@ -172,6 +174,7 @@ class Mesh:
         self.vertices, self.faces, self._ids = [], [], {}
 
     def vid(self, p, tol=1e-7):
+        """The id of the vertex at p (within tol in every coordinate), added if there is none."""
         cell = tuple(math.floor(c / tol) for c in p)
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
@@ -254,10 +257,6 @@ class Mesh:
                 return fi
         return None
 
-    def counts(self):
-        tris = sum(1 for f in self.faces if len(f) == 3)
-        return len(self.vertices), tris, len(self.faces) - tris
-
     def json(self):
         return {"vertices": [[round(c, 12) + 0.0 for c in p] for p in self.vertices], "faces": self.faces}
 
@@ -294,15 +293,6 @@ def neighbours(mesh):
             nb[a].add(b)
             nb[b].add(a)
     return nb
-
-
-def relax(mesh, fixed, iterations=200):
-    """Umbrella smoothing of the free vertices (a harmonic-like initial construction)."""
-    nb = neighbours(mesh)
-    free = [v for v in range(len(mesh.vertices)) if v not in fixed and nb[v]]
-    for _ in range(iterations):
-        for v in free:
-            mesh.vertices[v] = scale([sum(mesh.vertices[u][c] for u in nb[v]) for c in range(3)], 1 / len(nb[v]))
 
 
 def vec(v):
@@ -346,7 +336,8 @@ def tri_pipe(variant, m=6, along=2, r=0.5, L=0.5, tilt_degrees=25.0, rho_f=0.8, 
     The pipe ends are close (L = r) because a minimal surface spanning the three circles exists
     only then: at L = 1.2 r and beyond, mean curvature flow pinches it into three discs.
     Regularisation every step keeps the control points from sliding into the strip along the
-    pipe ends (without it the tangent and tilted runs degrade after about 40 steps; README)."""
+    pipe ends: without it the tangent run degrades after 50 steps and diverges at 80, and the
+    tilted one diverges within 20 (README, "Known limits")."""
     assert variant in TRI_PIPE_VARIANTS
     n_around = 4 * m
     ring_scale = 1 / bspline_mean_radius(n_around)
@@ -443,7 +434,8 @@ def quad_split_grid(mesh, corner, n):
         for i in range(n + 1):
             for j in range(n + 1):
                 s, t = i / n, j / n
-                b = [(1 - s) * (1 - t) * P[0][k] + s * (1 - t) * P[1][k] + s * t * P[2][k] + (1 - s) * t * P[3][k] for k in range(3)]
+                b = [(1 - s) * (1 - t) * P[0][k] + s * (1 - t) * P[1][k] + s * t * P[2][k] + (1 - s) * t * P[3][k]
+                     for k in range(3)]
                 ids[i, j] = mesh.vid(corner(*b))
         for i in range(n):
             for j in range(n):
@@ -475,8 +467,7 @@ def pavilion(n=8, half=2.0, apex_height=2.2, arch_height=1.3, arch_inset=0.35, r
     curvature flow makes each a minimal surface. Canopies 0 and 2 are triangle grids (yellow),
     1 and 3 three quad grids each (grey); the initial construction is the ruled blend of the
     three curves inflated by a bubble (so it starts well away from minimal)."""
-    corners = [[half * math.cos(math.radians(45 + 90 * k)) * math.sqrt(2), half * math.sin(math.radians(45 + 90 * k)) * math.sqrt(2), 0.0]
-               for k in range(4)]
+    corners = [[half if k in (0, 3) else -half, half if k in (0, 1) else -half, 0.0] for k in range(4)]
     apex = [0.0, 0.0, apex_height]
 
     def rib(k):
@@ -573,7 +564,6 @@ def roof(nu=24, nv=12, A=2.2, B=1.4, ridge_height=1.7, lift=0.7, flare=0.35, hip
         return f
 
     mesh = Mesh()
-    quad_ids = {}
     for sy in (-1, 1):  # front (y < 0) and back (y > 0) slopes: v from the eave up to the ridge
         patch = coons(lambda u, sy=sy: eave_x(u, sy), ridge,
                       lambda v, sy=sy: hip(-1, sy)(1 - v), lambda v, sy=sy: hip(1, sy)(1 - v))
@@ -664,9 +654,11 @@ def mechanical_part(m=5, rings=4, cap_rings=2, bosses=((-1.0, 0.45, 0.6), (1.0, 
                 k = (abs(u) ** outline_power + abs(v) ** outline_power) ** (1 / outline_power)
                 u, v = u / k, v / k
             return [cx + u, v, 0.0]
+        # The rim: n control points evenly around (the square's corners at -135, -45, 45, 135
+        # degrees), scaled so that the limit B-spline has mean radius `radius`.
         circle = []
-        for i, (u, v) in enumerate(square):
-            a = math.atan2(v, u)
+        for i in range(n):
+            a = -0.75 * math.pi + 2 * math.pi * i / n
             circle.append([cx + radius * ring_scale * math.cos(a), radius * ring_scale * math.sin(a), height])
         # The blend: rings from the rim circle (ring 0) out to the outline (ring `rings`).
         grid = [[mesh.vid(lerp(circle[i], outline(*square[i]), j / rings)) for i in range(n)] for j in range(rings + 1)]
@@ -677,7 +669,8 @@ def mechanical_part(m=5, rings=4, cap_rings=2, bosses=((-1.0, 0.45, 0.6), (1.0, 
         circle_ids.append(grid[0])
         # The cap: an O-grid, a central m x m quad grid (half the radius) and rings out to the rim.
         inner = 0.5 * radius / math.sqrt(2)
-        centre = {(i, j): mesh.vid([cx + inner * (2 * i / m - 1), inner * (2 * j / m - 1), height]) for i in range(m + 1) for j in range(m + 1)}
+        centre = {(i, j): mesh.vid([cx + inner * (2 * i / m - 1), inner * (2 * j / m - 1), height])
+                  for i in range(m + 1) for j in range(m + 1)}
         for i in range(m):
             for j in range(m):
                 mesh.face([centre[i, j], centre[i + 1, j], centre[i + 1, j + 1], centre[i, j + 1]])
@@ -727,9 +720,10 @@ def mechanical_part(m=5, rings=4, cap_rings=2, bosses=((-1.0, 0.45, 0.6), (1.0, 
         h = min(math.dist(mesh.vertices[v], mesh.vertices[u]) for u in nb[v])
         mesh.vertices[v] = [c + noise * h * (2 * rng.random() - 1) for c in mesh.vertices[v]]
     mesh.check()
-    # The energy rule stops the run where the Willmore energy stops falling (step 43 of 50);
-    # run on and it rises again with |H| growing in the cell strip along the outline (README).
-    flow = {"type": "willmore", "time_step": 0.0005, "max_steps": 50, "tolerance": 0.5, "quadrature_level": 1}
+    # The energy rule (relative decrease of W per unit time below 0.1) ends the run in 66 steps
+    # at W = 2.04; the flow keeps its velocity normal, so the strip of cells along the outline
+    # no longer slides into the curves (README).
+    flow = {"type": "willmore", "time_step": 0.002, "max_steps": 200, "tolerance": 0.1, "quadrature_level": 1}
     return job("mechanical-part", mesh, curves, [], flow)
 
 

@@ -46,6 +46,8 @@ void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vecto
       const double b11 = d[kDss].dot(G.n), b12 = d[kDst].dot(G.n), b22 = d[kDtt].dot(G.n);
       G.H = (g22 * b11 - 2 * g12 * b12 + g11 * b22) / (2 * g);
       G.K = (b11 * b22 - b12 * b12) / g;
+      G.ns = -(b11 * G.inv11 + b12 * G.inv12) * G.xs - (b11 * G.inv12 + b12 * G.inv22) * G.xt;
+      G.nt = -(b12 * G.inv11 + b22 * G.inv12) * G.xs - (b12 * G.inv12 + b22 * G.inv22) * G.xt;
       G.dA = table.weight[q] * G.sqrt_g;
     }
   }

@@ -15,6 +15,7 @@ namespace subflow {
 struct KnotGeometry {
   Eigen::Vector3d x, xs, xt;  // position and tangents
   Eigen::Vector3d n;          // unit normal x_s × x_t / |x_s × x_t|
+  Eigen::Vector3d ns, nt;     // its derivatives (Weingarten: ∂_i n = −b_ik g^kj x_j)
   double sqrt_g;              // area element in cell parameters
   double inv11, inv12, inv22; // inverse metric G^-1
   double H, K;                // mean curvature (k1 + k2)/2 and Gaussian curvature

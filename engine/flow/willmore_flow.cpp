@@ -111,6 +111,8 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
     mass_.assign(packed, 0.0);
     stiff_.assign(packed, 0.0);
     for (auto& c : coupling_) c.assign(packed, 0.0);
+    const std::size_t full = static_cast<std::size_t>(n) * n;
+    for (auto& d : normal_transport_) d.assign(normal_ ? full : 0, 0.0);
     gs_.resize(n);
     gt_.resize(n);
     for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
@@ -146,6 +148,20 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
         }
         row += n - a;
       }
+      if (normal_) {
+        // ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ: (n_s gs_b + n_t gt_b) nᵀ per knot, as ∂_s n nᵀ and ∂_t n nᵀ.
+        double P[9], Q[9];
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) P[3 * r + c] = G.ns(r) * G.n(c), Q[3 * r + c] = G.nt(r) * G.n(c);
+        for (int a = 0; a < n; ++a) {
+          const double fa = phi[a];
+          for (int k = 0; k < 9; ++k) {
+            double* d = normal_transport_[k].data() + static_cast<std::size_t>(a) * n;
+            const double pk = fa * P[k], qk = fa * Q[k];
+            for (int b = 0; b < n; ++b) d[b] += pk * gs_[b] + qk * gt_[b];
+          }
+        }
+      }
     }
     const int* k = p.scatter.data() + p.scatter_first[e];
     for (int a = 0; a < n; ++a) {
@@ -165,7 +181,10 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
                                  coupling_[3][sym], coupling_[4][sym], coupling_[5][sym]};
             static constexpr int kIndex[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
             for (int r = 0; r < 3; ++r)
-              for (int cc = 0; cc < 3; ++cc) A_.valuePtr()[slot(xa, kab[1], r, cc)] += tau * c[kIndex[r][cc]];
+              for (int cc = 0; cc < 3; ++cc) {
+                const double d = normal_ ? normal_transport_[3 * r + cc][ab] : 0.0;
+                A_.valuePtr()[slot(xa, kab[1], r, cc)] += tau * (c[kIndex[r][cc]] - d);
+              }
           }
           if (b_moves) rhs_.segment<3>(3 * xa) += m * X.row(s[b]).transpose();
         }

@@ -7,7 +7,16 @@
 // 2(H_k² − K_k) n_k n_kᵀ 𝐇^{k+1}), giving one non-symmetric block system per step
 //   [ M_II ⊗ I3      τ (C − B)_IA ] [X]   [ (M_II ⊗ I3) X^k                ]
 //   [ ½ L_AI ⊗ I3    M_AA ⊗ I3    ] [Y] = [ ½ b_A − ½ (L_AB ⊗ I3) X_B       ]
-// with B_ij = ∫⟨∇φ_i,∇φ_j⟩ n nᵀ dA and C_ij = ∫ 2(H² − K) φ_i φ_j n nᵀ dA. A = the interior
+// with B_ij = ∫⟨∇φ_i,∇φ_j⟩ n nᵀ dA and C_ij = ∫ 2(H² − K) φ_i φ_j n nᵀ dA.
+//
+// Correction to the seed's (W1) (ENGINE.md §6.2 follows it): tested with the vector functions
+// φ e_i, its term ∫ [nᵀ(∇φ ⊙ ∇𝐇)] n integrates by parts to −∫ φ (ΔH n + ⟨∇n, ∇H⟩), so the
+// flow it discretises is x_t = −(ΔH + 2H(H² − K)) n − ⟨∇n, ∇H⟩: the Willmore velocity plus a
+// tangential one wherever H varies. That tangential part only reparametrises the surface in
+// the continuum, but it slides control points (the drift of closed surfaces in ENGINE.md §11,
+// and an O(1) control-point velocity on the Clifford torus, a Willmore surface). The stepper
+// adds D_ij = ∫ φ_i ⟨∇n, ∇φ_j⟩ nᵀ dA to the coupling, τ(C − B − D), which cancels it: the
+// velocity is normal and the Clifford torus's discrete velocity falls as O(h⁴) (tests). A = the interior
 // vertices plus the curve vertices (per piece) with a prescribed co-normal; on curve sides
 // without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero co-normal).
 // Solved by UMFPACK's sparse LU, the factors kept across steps and refined against each new
@@ -83,6 +92,9 @@ class WillmoreStepper {
   // entries of the coupling Σ (2(H²−K) φ_a φ_b − ⟨∇φ_a,∇φ_b⟩) dA n nᵀ.
   std::vector<double> mass_, stiff_, gs_, gt_;
   std::array<std::vector<double>, 6> coupling_;
+  // Full n×n per 3x3 entry: ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ dA, the term that makes the velocity normal.
+  std::array<std::vector<double>, 9> normal_transport_;
+  bool normal_ = true;
 };
 
 }  // namespace subflow

@@ -106,7 +106,7 @@ try {
   await step('spherical-cap Willmore job to the end', async () => {
     await page.selectOption('#mesh-source', 'catenoid');  // reload the example's own settings
     await page.selectOption('#mesh-source', 'spherical-cap');
-    await page.waitForFunction(() => document.querySelector('[name="/flow/max_steps"]').value === '100');
+    await page.waitForFunction(() => document.querySelector('[name="/flow/max_steps"]').value === '400');  // the example's own
     await runJob(page, 'succeeded', 30_000);
     await page.locator('#view-caption', { hasText: 'Limit surface' }).waitFor({ timeout: 10_000 });
     const summary = await page.textContent('#job-summary');

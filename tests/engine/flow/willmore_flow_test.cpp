@@ -170,5 +170,66 @@ TEST(WillmoreFlow, CubeWithADependentBasisStillFlows) {
   EXPECT_LT(r.X.cwiseAbs().maxCoeff(), 10.0);  // no drift along the dependent combination
 }
 
+/// A regular quad torus (every vertex valence 4, so no extraordinary points) whose Catmull–Clark
+/// limit points lie on the torus of radii R, r: control points fitted through the regular limit
+/// stencil (4/9 centre, 1/9 edge, 1/36 diagonal neighbours) by Richardson iteration.
+ControlMesh fitted_torus(int around, int across, double R, double r) {
+  ControlMesh m;
+  const int V = around * across;
+  Points target(V, 3);
+  auto id = [&](int i, int j) { return ((i + around) % around) * across + (j + across) % across; };
+  for (int i = 0; i < around; ++i)
+    for (int j = 0; j < across; ++j) {
+      const double u = 2 * std::numbers::pi * i / around, v = 2 * std::numbers::pi * j / across;
+      target.row(id(i, j)) << (R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v);
+      m.faces.push_back(Face::quad(id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)));
+    }
+  Points X = target;
+  for (int iteration = 0; iteration < 400; ++iteration) {
+    Points limit(V, 3);
+    for (int i = 0; i < around; ++i)
+      for (int j = 0; j < across; ++j) {
+        Eigen::RowVector3d p = 16.0 * X.row(id(i, j));
+        for (int d : {-1, 1}) p += 4.0 * (X.row(id(i + d, j)) + X.row(id(i, j + d)));
+        for (int di : {-1, 1})
+          for (int dj : {-1, 1}) p += X.row(id(i + di, j + dj));
+        limit.row(id(i, j)) = p / 36.0;
+      }
+    X += target - limit;
+  }
+  m.positions = X;
+  return m;
+}
+
+/// Largest control-point speed of one small Willmore step from the fitted torus.
+double initial_speed(int around, int across, double R, double r) {
+  const ControlMesh m = fitted_torus(around, across, R, r);
+  const double tau = 1e-7;
+  const FlowResult result = run_flow(build_topology(m), m.positions, willmore(tau, 1));
+  EXPECT_EQ(result.stop, StopReason::MaxSteps) << result.message;
+  return (result.X - m.positions).rowwise().norm().maxCoeff() / tau;
+}
+
+/// The Clifford torus (R/r = √2) is a Willmore surface: ΔH + 2H(H² − K) = 0, the two terms
+/// cancelling (neither vanishes), and H varies around the tube. Its discrete velocity must fall
+/// to 0 under refinement (the normal part by consistency, the tangential part because the
+/// stepper cancels the seed form's ⟨∇n, ∇H⟩ term; without that the control points slid at an
+/// O(1) speed: 1.8 and 1.3 on these meshes), while a torus with R/r = 3 keeps its finite
+/// velocity (max |ΔH + 2H(H² − K)| = 0.656). A round sphere cannot be meshed without
+/// extraordinary vertices, where the limit surface's curvature is not continuous and the
+/// pointwise velocity does not vanish; ENGINE.md §6.2 checks on a torus for this reason.
+TEST(WillmoreFlow, CliffordTorusIsStationaryUnderRefinement) {
+  std::vector<double> clifford, fat;
+  for (const auto& [around, across] : std::vector<std::pair<int, int>>{{16, 12}, {32, 24}}) {
+    clifford.push_back(initial_speed(around, across, std::sqrt(2.0), 1.0));
+    fat.push_back(initial_speed(around, across, 3.0, 1.0));
+    std::cout << "torus " << around << "x" << across << ": Clifford speed " << clifford.back() << ", R/r = 3 speed " << fat.back()
+              << "\n";
+  }
+  EXPECT_LT(clifford[1], clifford[0] / 8);  // at least third order in h (measured: 24x)
+  EXPECT_LT(clifford[1], 0.05 * fat[1]);
+  EXPECT_NEAR(fat[1], 0.656, 0.05);  // the analytic normal speed, max over the torus
+}
+
 }  // namespace
 }  // namespace subflow
