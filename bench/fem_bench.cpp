@@ -1,6 +1,8 @@
 // Finite-element set-up and per-step costs at the seed's Table 5 sizes (k = 1).
 // Table 5 (seed): Fig. 8 basis 3.01 s, assembly 1.12 s/step, solve 0.008 s/step;
-//                 Fig. 9 basis 1.38 s, assembly 0.34 s/step, solve 0.0013 s/step.
+//                 Fig. 9 basis 1.38 s, assembly 0.34 s/step, solve 0.0013 s/step;
+//                 Fig. 1 (Willmore) assembly 0.76 s/step, solve 0.0117 s/step;
+//                 Fig. 7 (Willmore) assembly 11.88 s/step, solve 0.183 s/step.
 #include <benchmark/benchmark.h>
 
 #include "bench/seed_meshes.h"
