@@ -12,6 +12,7 @@
 #include "engine/flow/mean_curvature_flow.h"
 #include "engine/flow/pieces.h"
 #include "engine/flow/willmore_flow.h"
+#include "engine/core/errors.h"
 #include "engine/mesh/build_topology.h"
 #include "engine/solvers/umfpack_lu.h"
 
@@ -85,7 +86,12 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size) {
   const double tau = 1e-4;
   evaluate_knot_geometry(ft.basis, X, geometry);
   stepper.assemble(geometry, X, tau);
-  stepper.solve(X);
+  try {
+    stepper.solve(X);
+  } catch (const NumericalError& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
   const int factorizations_before = stepper.factorizations();
   using Clock = std::chrono::steady_clock;
   double geometry_s = 0, assemble_s = 0, solve_s = 0;
@@ -126,8 +132,14 @@ void BM_WillmoreFactorize(benchmark::State& state, bench::SeedSize size) {
   evaluate_knot_geometry(ft.basis, m.positions, geometry);
   stepper.assemble(geometry, m.positions, 1e-4);
   UmfpackLu lu;
-  lu.analyze(stepper.matrix());
-  for (auto _ : state) lu.factorize(stepper.matrix());
+  for (auto _ : state) {
+    try {
+      lu.factorize(stepper.matrix());
+    } catch (const NumericalError& e) {  // Fig. 7: UMFPACK runs out of (32-bit) memory
+      state.SkipWithError(e.what());
+      break;
+    }
+  }
   state.counters["factor_nonzeros"] = static_cast<double>(lu.factor_nonzeros());
   state.counters["factor_MB"] = 12e-6 * static_cast<double>(lu.factor_nonzeros());
 }
