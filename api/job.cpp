@@ -331,6 +331,11 @@ class JobReader {
     if (const json* x = member(v, "quadrature_epsilon")) flow.quadrature_epsilon = positive(*x, "/flow/quadrature_epsilon");
     // ENGINE.md §4 caps k at 4; k >= 1 for flows is the engine's rule, not the format's.
     if (const json* x = member(v, "quadrature_level")) flow.quadrature_level = integer(*x, "/flow/quadrature_level", 0, 4);
+    if (const json* x = member(v, "tangential_relaxation")) {
+      const double r = number(*x, "/flow/tangential_relaxation");
+      if (!(r >= 0 && r <= 1)) invalid("/flow/tangential_relaxation", "must be in [0, 1], got " + x->dump());
+      flow.tangential_relaxation = r;
+    }
     if (const json* r = member(v, "regularization")) {
       const std::string p = "/flow/regularization";
       check_object(*r, p, p);
@@ -458,7 +463,8 @@ const std::map<std::string, std::vector<std::string>>& job_object_fields() {
       {"/mesh", {"vertices", "faces", "obj"}},
       {"/curves/*", {"vertices", "closed", "conormals", "conormals_right"}},
       {"/flow",
-       {"type", "time_step", "max_steps", "tolerance", "stop", "quadrature_epsilon", "quadrature_level", "regularization"}},
+       {"type", "time_step", "max_steps", "tolerance", "stop", "quadrature_epsilon", "quadrature_level", "regularization",
+        "tangential_relaxation"}},
       {"/flow/regularization", {"enabled", "every", "time_step", "max_iterations"}},
       {"/output", {"format", "surface", "level"}},
   };
@@ -524,6 +530,7 @@ nlohmann::json job_to_json(const Job& job) {
         {"every", flow.regularization.every},
         {"time_step", flow.regularization.time_step},
         {"max_iterations", flow.regularization.max_iterations}}},
+      {"tangential_relaxation", flow.tangential_relaxation},
   };
   if (flow.quadrature_level) flow_json["quadrature_level"] = *flow.quadrature_level;
   return {

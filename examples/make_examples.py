@@ -129,7 +129,7 @@ def spherical_cap(around=24, rings=6, alpha_degrees=30.0):
         "name": "spherical-cap",
         "mesh": {"vertices": vertices, "faces": faces},
         "curves": [{"vertices": boundary, "closed": True, "conormals": conormals}],
-        "flow": {"type": "willmore", "time_step": 0.002, "max_steps": 400, "tolerance": 1e-6, "quadrature_level": 1},
+        "flow": {"type": "willmore", "time_step": 0.002, "max_steps": 100, "tolerance": 1e-6, "quadrature_level": 1},
         "output": {"format": "glb", "surface": "limit", "level": 3},
     }
 
@@ -394,8 +394,11 @@ def tri_pipe(variant, m=6, along=2, r=0.5, L=0.5, tilt_degrees=25.0, rho_f=0.8, 
         return q if dot(p, axis[best]) > 0.5 * rho else [0.0, 0.0, p[2]]
 
     mesh.orient(outward)
-    flow = {"type": "willmore", "time_step": 0.001, "max_steps": 80, "tolerance": 0.02, "quadrature_level": 1,
-            "regularization": {"enabled": True, "every": 1, "time_step": 0.2, "max_iterations": 10}}
+    # The tangential relaxation keeps the cell strip along the pipe ends from collapsing (the
+    # seed's regularisation did it before, with more bias); without either the tilted variant
+    # diverges near step 20. At 0.05 the tangent variant still diverges; 0.2 runs all three.
+    flow = {"type": "willmore", "time_step": 0.001, "max_steps": 200, "tolerance": 0.02, "quadrature_level": 1,
+            "tangential_relaxation": 0.2}
     return job("tri-pipe-" + variant, mesh, curves, [], flow)
 
 

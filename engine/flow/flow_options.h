@@ -34,6 +34,11 @@ struct FlowOptions {
   double quadrature_epsilon = 1e-4;      // choose k with h_k^4 < epsilon (seed eq. (7))
   std::optional<int> quadrature_level;   // k given directly, overrides epsilon
   RegularizationOptions regularization;
+  /// Willmore only: after each step, every free control point moves within its tangent plane
+  /// this fraction of the way back to the input's local layout (tangential_relaxation.h).
+  /// 0 = off (default): it biases fixed points slightly. 0.05 keeps long runs and closed
+  /// surfaces from drifting.
+  double tangential_relaxation = 0;
 };
 
 }  // namespace subflow

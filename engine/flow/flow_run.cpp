@@ -8,6 +8,7 @@
 #include "engine/fem/quadrature.h"
 #include "engine/flow/pieces.h"
 #include "engine/flow/regularization.h"
+#include "engine/flow/tangential_relaxation.h"
 #include "engine/flow/willmore_flow.h"
 
 namespace subflow {
@@ -128,6 +129,10 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
     }
     std::optional<Regularizer> regularizer;
     if (options.regularization.enabled) regularizer.emplace(t, fixed_vertices(t));
+    // Willmore moves control points only normally in the continuum; their discrete tangential
+    // drift is relaxed back towards the input's layout after every step when asked.
+    std::optional<TangentialRelaxation> relaxation;
+    if (willmore && options.tangential_relaxation > 0) relaxation.emplace(t, moving_vertices(t), X);
     finish(StopReason::MaxSteps, "reached max_steps = " + std::to_string(options.max_steps));
     Points previous;
     for (int step = 1; step <= options.max_steps; ++step) {
@@ -151,6 +156,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
         row.seconds_solve = seconds_since(solve_start);
         row.solver_iterations = solve.iterations;
         row.solver_residual = solve.residual;
+        if (relaxation) relaxation->apply(X, options.tangential_relaxation);
         if (regularizer && step % options.regularization.every == 0) {
           const auto reg_start = Clock::now();
           regularizer->run(X, options.regularization);

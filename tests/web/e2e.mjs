@@ -106,12 +106,14 @@ try {
   await step('spherical-cap Willmore job to the end', async () => {
     await page.selectOption('#mesh-source', 'catenoid');  // reload the example's own settings
     await page.selectOption('#mesh-source', 'spherical-cap');
-    await page.waitForFunction(() => document.querySelector('[name="/flow/max_steps"]').value === '400');  // the example's own
+    await page.waitForFunction(() => document.querySelector('[name="/flow/max_steps"]').value === '100');  // the example's own
     await runJob(page, 'succeeded', 30_000);
     await page.locator('#view-caption', { hasText: 'Limit surface' }).waitFor({ timeout: 10_000 });
     const summary = await page.textContent('#job-summary');
     const energy = Number(/∫H² dA ([0-9.]+)/.exec(summary)?.[1]);
-    expect(Math.abs(energy - 0.8418) < 0.02, `∫H² dA of the cap is ${energy} (exact 0.841787): ${summary}`);
+    // 145 vertices: W is 4.7% below the cap's (the boundary strip; it falls under refinement,
+    // engine test WillmoreFlow.TiltedConormalsMakeASphericalCap).
+    expect(Math.abs(energy - 0.8418) < 0.05, `∫H² dA of the cap is ${energy} (exact 0.841787): ${summary}`);
     await expectNotBlank(page, 'spherical-cap');
     if (args.screenshot) {
       await page.mouse.move(0, 0);

@@ -125,6 +125,19 @@ TEST(WillmoreFlow, IncompatibleConormalsAtACornerAreRejected) {
   }
 }
 
+/// A long run stays at its steady state with flow.tangential_relaxation: without it the control
+/// rings of the polar disk pair up and the spherical cap blows up after about a thousand steps.
+TEST(WillmoreFlow, SphericalCapStaysSteadyOverALongRun) {
+  const ControlMesh m = disk_with_conormals(16, 4, std::numbers::pi / 6);
+  FlowOptions o = willmore(2e-3, 1500);
+  o.tangential_relaxation = 0.05;
+  const FlowResult r = run_flow(build_topology(m), m.positions, m.curves, o);
+  ASSERT_EQ(r.stop, StopReason::MaxSteps) << r.message;
+  const double w_mid = r.history[500].willmore_energy, w_end = r.history[1500].willmore_energy;
+  EXPECT_NEAR(w_end, w_mid, 0.01 * w_mid);
+  EXPECT_NEAR(w_end, 2 * std::numbers::pi * (1 - std::cos(std::numbers::pi / 6)), 0.1);
+}
+
 /// A closed hybrid genus-0 control mesh that is far from round: the cuboctahedron (8 triangles,
 /// 6 quads) stretched 1.6× along x, refined `levels` times by the hybrid scheme itself.
 LevelMesh stretched_cuboctahedron(int levels) {
@@ -141,7 +154,9 @@ TEST(WillmoreFlow, ClosedHybridSurfaceFlowsTowardsTheRoundSphere) {
   for (int levels : {1, 2}) {
     const LevelMesh m = stretched_cuboctahedron(levels);
     const int steps = 400;
-    const FlowResult r = run_flow(m.topology, m.X, willmore(2e-3, steps));
+    FlowOptions o = willmore(2e-3, steps);
+    o.tangential_relaxation = 0.05;  // without: 13.22 and creeping up at 42 vertices, 12.607 at 162
+    const FlowResult r = run_flow(m.topology, m.X, o);
     ASSERT_EQ(r.stop, StopReason::MaxSteps) << r.message;
     const double w0 = r.history.front().willmore_energy, w = r.final_metrics.willmore_energy;
     // Long-run behaviour: the last quarter of the run changes the energy by little.
@@ -149,9 +164,7 @@ TEST(WillmoreFlow, ClosedHybridSurfaceFlowsTowardsTheRoundSphere) {
     std::cout << "stretched cuboctahedron, " << m.topology.num_vertices() << " vertices: W " << w0 << " -> " << w
               << " (4pi = " << 4 * std::numbers::pi << "), last quarter " << w_late << " -> " << w_end << "\n";
     EXPECT_LT(w, w0);
-    // The coarse mesh drifts up slowly after its minimum (tangential sliding, ENGINE.md §11);
-    // the refined one settles.
-    if (levels == 2) EXPECT_LT(std::abs(w_end - w_late), 0.01 * (w0 - 4 * std::numbers::pi));
+    EXPECT_LT(std::abs(w_end - w_late), 0.01 * (w0 - 4 * std::numbers::pi));
     excess.push_back(w - 4 * std::numbers::pi);
   }
   EXPECT_GT(excess[0], 0);  // 4π is the minimum: a discretisation below it would be suspect
