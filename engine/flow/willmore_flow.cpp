@@ -115,6 +115,7 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
     for (auto& d : normal_transport_) d.assign(normal_ ? full : 0, 0.0);
     gs_.resize(n);
     gt_.resize(n);
+    w_.resize(n);
     for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
       const KnotGeometry& G = geometry[q];
       const double* phi = table_.basis(q, e, kValue);
@@ -149,16 +150,26 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
         row += n - a;
       }
       if (normal_) {
-        // ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ: (n_s gs_b + n_t gt_b) nᵀ per knot, as ∂_s n nᵀ and ∂_t n nᵀ.
-        double P[9], Q[9];
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) P[3 * r + c] = G.ns(r) * G.n(c), Q[3 * r + c] = G.nt(r) * G.n(c);
+        // ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ: φ_a w_b nᵀ per knot, w_b = n_s gs_b + n_t gt_b.
+        for (int b = 0; b < n; ++b) w_[b] = G.ns * gs_[b] + G.nt * gt_[b];
+        const double n0 = G.n.x(), n1 = G.n.y(), n2 = G.n.z();
         for (int a = 0; a < n; ++a) {
           const double fa = phi[a];
-          for (int k = 0; k < 9; ++k) {
-            double* d = normal_transport_[k].data() + static_cast<std::size_t>(a) * n;
-            const double pk = fa * P[k], qk = fa * Q[k];
-            for (int b = 0; b < n; ++b) d[b] += pk * gs_[b] + qk * gt_[b];
+          const std::size_t at = static_cast<std::size_t>(a) * n;
+          double* d0 = normal_transport_[0].data() + at;
+          double* d1 = normal_transport_[1].data() + at;
+          double* d2 = normal_transport_[2].data() + at;
+          double* d3 = normal_transport_[3].data() + at;
+          double* d4 = normal_transport_[4].data() + at;
+          double* d5 = normal_transport_[5].data() + at;
+          double* d6 = normal_transport_[6].data() + at;
+          double* d7 = normal_transport_[7].data() + at;
+          double* d8 = normal_transport_[8].data() + at;
+          for (int b = 0; b < n; ++b) {
+            const double v0 = fa * w_[b].x(), v1 = fa * w_[b].y(), v2 = fa * w_[b].z();
+            d0[b] += v0 * n0, d1[b] += v0 * n1, d2[b] += v0 * n2;
+            d3[b] += v1 * n0, d4[b] += v1 * n1, d5[b] += v1 * n2;
+            d6[b] += v2 * n0, d7[b] += v2 * n1, d8[b] += v2 * n2;
           }
         }
       }

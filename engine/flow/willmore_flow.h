@@ -94,6 +94,7 @@ class WillmoreStepper {
   std::array<std::vector<double>, 6> coupling_;
   // Full n×n per 3x3 entry: ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ dA, the term that makes the velocity normal.
   std::array<std::vector<double>, 9> normal_transport_;
+  std::vector<Eigen::Vector3d> w_;  // per support vertex at one knot: n_s gs_b + n_t gt_b
   bool normal_ = true;
 };
 
