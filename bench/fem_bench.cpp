@@ -135,7 +135,7 @@ void BM_WillmoreFactorize(benchmark::State& state, bench::SeedSize size) {
   for (auto _ : state) {
     try {
       lu.factorize(stepper.matrix());
-    } catch (const NumericalError& e) {  // Fig. 7: UMFPACK runs out of (32-bit) memory
+    } catch (const NumericalError& e) {  // e.g. out of memory (Fig. 7 needs more than 20 GB)
       state.SkipWithError(e.what());
       break;
     }

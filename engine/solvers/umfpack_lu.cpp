@@ -23,7 +23,6 @@ void single_threaded_blas() {
   });
 }
 
-static_assert(sizeof(UmfpackLu::Matrix::StorageIndex) == sizeof(int), "UMFPACK's di interface takes int indices");
 
 std::string status_text(int status) {
   switch (status) {
@@ -38,7 +37,7 @@ std::string status_text(int status) {
 
 UmfpackLu::UmfpackLu() {
   single_threaded_blas();
-  umfpack_di_defaults(control_);
+  umfpack_dl_defaults(control_);
   // No refinement inside UMFPACK: its refinement repeats a matrix-vector product and a solve
   // that the caller (StaleLuSolver) does anyway, against the current matrix rather than the
   // factored one.
@@ -51,12 +50,12 @@ UmfpackLu::~UmfpackLu() {
 }
 
 void UmfpackLu::free_numeric() {
-  if (numeric_) umfpack_di_free_numeric(&numeric_);
+  if (numeric_) umfpack_dl_free_numeric(&numeric_);
   numeric_ = nullptr;
 }
 
 void UmfpackLu::free_symbolic() {
-  if (symbolic_) umfpack_di_free_symbolic(&symbolic_);
+  if (symbolic_) umfpack_dl_free_symbolic(&symbolic_);
   symbolic_ = nullptr;
 }
 
@@ -66,9 +65,12 @@ void UmfpackLu::analyze(const Matrix& a) {
   matrix_ = &a;
   rows_ = a.rows();
   nonzeros_ = a.nonZeros();
-  const int n = static_cast<int>(a.rows());
-  // The CSR arrays of A are the CSC arrays of Aᵀ.
-  const int status = umfpack_di_symbolic(n, n, a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), &symbolic_, control_, nullptr);
+  const SuiteSparse_long n = a.rows();
+  // The CSR arrays of A are the CSC arrays of Aᵀ; 64-bit copies of the pattern for UMFPACK's
+  // long interface, whose workspace is not limited to 2^31 entries (the Fig. 7 size needs it).
+  outer_.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1);
+  inner_.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
+  const int status = umfpack_dl_symbolic(n, n, outer_.data(), inner_.data(), a.valuePtr(), &symbolic_, control_, nullptr);
   if (status != UMFPACK_OK) throw NumericalError("sparse LU analysis failed: " + status_text(status));
 }
 
@@ -76,7 +78,7 @@ void UmfpackLu::factorize(const Matrix& a) {
   if (!symbolic_ || matrix_ != &a || rows_ != a.rows() || nonzeros_ != a.nonZeros()) analyze(a);
   free_numeric();
   double info[UMFPACK_INFO];
-  const int status = umfpack_di_numeric(a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr(), symbolic_, &numeric_, control_, info);
+  const int status = umfpack_dl_numeric(outer_.data(), inner_.data(), a.valuePtr(), symbolic_, &numeric_, control_, info);
   if (status != UMFPACK_OK) {
     free_numeric();
     throw NumericalError("sparse LU factorisation failed: " + status_text(status));
@@ -90,8 +92,8 @@ void UmfpackLu::factorize(const Matrix& a) {
     std::snprintf(text, sizeof text, "the system is numerically singular (reciprocal condition estimate %.2g)", rcond_);
     throw NumericalError(text);
   }
-  int lnz = 0, unz = 0, rows = 0, cols = 0, udiag = 0;
-  umfpack_di_get_lunz(&lnz, &unz, &rows, &cols, &udiag, numeric_);
+  SuiteSparse_long lnz = 0, unz = 0, rows = 0, cols = 0, udiag = 0;
+  umfpack_dl_get_lunz(&lnz, &unz, &rows, &cols, &udiag, numeric_);
   factor_nonzeros_ = static_cast<std::size_t>(lnz) + static_cast<std::size_t>(unz);
 }
 
@@ -100,7 +102,7 @@ void UmfpackLu::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
   x.resize(b.size());
   // The factored matrix is Aᵀ: solving (Aᵀ)ᵀ x = b is UMFPACK's transposed system.
   // Without refinement UMFPACK does not read the matrix: the caller may have reassembled it.
-  const int status = umfpack_di_solve(UMFPACK_At, nullptr, nullptr, nullptr, x.data(), b.data(), numeric_, control_, nullptr);
+  const int status = umfpack_dl_solve(UMFPACK_At, nullptr, nullptr, nullptr, x.data(), b.data(), numeric_, control_, nullptr);
   if (status != UMFPACK_OK) throw NumericalError("sparse LU solve failed: " + status_text(status));
 }
 

@@ -11,6 +11,8 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 namespace subflow {
 
@@ -48,6 +50,7 @@ class UmfpackLu {
   // Which matrix's pattern was analysed (identity only: the matrix is never read later).
   const Matrix* matrix_ = nullptr;
   Eigen::Index rows_ = 0, nonzeros_ = 0;
+  std::vector<std::int64_t> outer_, inner_;  // the analysed pattern, 64-bit
   void* symbolic_ = nullptr;
   void* numeric_ = nullptr;
   double control_[20];
