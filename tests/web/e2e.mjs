@@ -109,6 +109,9 @@ try {
     await page.waitForFunction(() => document.querySelector('[name="/flow/max_steps"]').value === '100');  // the example's own
     await runJob(page, 'succeeded', 30_000);
     await page.locator('#view-caption', { hasText: 'Limit surface' }).waitFor({ timeout: 10_000 });
+    // The summary gets the final figures once the result is loaded (slow under sanitizers).
+    await page.waitForFunction(() => /∫H² dA [0-9.]+/.test(document.querySelector('#job-summary').textContent), null,
+                               { timeout: 15_000 });
     const summary = await page.textContent('#job-summary');
     const energy = Number(/∫H² dA ([0-9.]+)/.exec(summary)?.[1]);
     // 145 vertices: W is 4.7% below the cap's (the boundary strip; it falls under refinement,
