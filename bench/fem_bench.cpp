@@ -6,13 +6,13 @@
 #include <benchmark/benchmark.h>
 
 #include "bench/seed_meshes.h"
+#include "engine/core/errors.h"
 #include "engine/fem/basis_table.h"
 #include "engine/fem/knot_geometry.h"
 #include "engine/flow/flow_run.h"
 #include "engine/flow/mean_curvature_flow.h"
 #include "engine/flow/pieces.h"
 #include "engine/flow/willmore_flow.h"
-#include "engine/core/errors.h"
 #include "engine/mesh/build_topology.h"
 #include "engine/solvers/umfpack_lu.h"
 
@@ -39,7 +39,38 @@ void BM_BasisTable(benchmark::State& state, bench::SeedSize size) {
 BENCHMARK_CAPTURE(BM_BasisTable, fig8, bench::kFig8)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BasisTable, fig9, bench::kFig9)->Unit(benchmark::kMillisecond);
 
-/// One MCF step split into its parts: geometry at the knots, assembly, solve (LDLᵀ refactor).
+/// Seconds spent in each part of the timed steps of a flow.
+struct StepTimes {
+  double geometry = 0, assemble = 0, solve = 0;
+  int solver_iterations = 0;
+};
+
+/// One step of `stepper` (McfStepper or WillmoreStepper) split into its parts: geometry at the
+/// knots, assembly, solve.
+template <class Stepper>
+void timed_step(const BasisTable& basis, Stepper& stepper, Points& X, std::vector<KnotGeometry>& geometry, double tau,
+                StepTimes& times) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  evaluate_knot_geometry(basis, X, geometry);
+  const auto t1 = Clock::now();
+  stepper.assemble(geometry, X, tau);
+  const auto t2 = Clock::now();
+  times.solver_iterations += stepper.solve(X).iterations;
+  const auto t3 = Clock::now();
+  times.geometry += std::chrono::duration<double>(t1 - t0).count();
+  times.assemble += std::chrono::duration<double>(t2 - t1).count();
+  times.solve += std::chrono::duration<double>(t3 - t2).count();
+}
+
+void report_step_times(benchmark::State& state, const StepTimes& times) {
+  const double n = static_cast<double>(state.iterations());
+  state.counters["geometry_ms"] = 1e3 * times.geometry / n;
+  state.counters["assemble_ms"] = 1e3 * times.assemble / n;
+  state.counters["solve_ms"] = 1e3 * times.solve / n;
+}
+
+/// MCF steps (LDLᵀ refactor each step).
 void BM_McfStep(benchmark::State& state, bench::SeedSize size) {
   const ControlMesh m = bench::seed_sheet(size);
   const Topology t = build_topology(m);
@@ -47,95 +78,70 @@ void BM_McfStep(benchmark::State& state, bench::SeedSize size) {
   McfStepper stepper(ft.basis, ft.mcf);
   std::vector<KnotGeometry> geometry;
   Points X = m.positions;
-  using Clock = std::chrono::steady_clock;
-  double geometry_s = 0, assemble_s = 0, solve_s = 0;
-  for (auto _ : state) {
-    const auto t0 = Clock::now();
-    evaluate_knot_geometry(ft.basis, X, geometry);
-    const auto t1 = Clock::now();
-    stepper.assemble(geometry, X, 0.01);
-    const auto t2 = Clock::now();
-    stepper.solve(X);
-    const auto t3 = Clock::now();
-    geometry_s += std::chrono::duration<double>(t1 - t0).count();
-    assemble_s += std::chrono::duration<double>(t2 - t1).count();
-    solve_s += std::chrono::duration<double>(t3 - t2).count();
-  }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["geometry_ms"] = 1e3 * geometry_s / n;
-  state.counters["assemble_ms"] = 1e3 * assemble_s / n;
-  state.counters["solve_ms"] = 1e3 * solve_s / n;
+  StepTimes times;
+  for (auto _ : state) timed_step(ft.basis, stepper, X, geometry, 0.01, times);
+  report_step_times(state, times);
   state.counters["unknowns"] = ft.mcf.num_unknowns;
   state.counters["nonzeros"] = static_cast<double>(ft.mcf.matrix.nonZeros());
 }
 BENCHMARK_CAPTURE(BM_McfStep, fig8, bench::kFig8)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_McfStep, fig9, bench::kFig9)->Unit(benchmark::kMillisecond);
 
-/// Willmore steps (Navier boundary) at the seed's Table 5 sizes, split into geometry, assembly
-/// and solve. The first step (which factors the system) runs before the timing; the timed
-/// steps continue the flow and refine the kept factors, refactoring when they go stale — the
-/// per-step cost a run sees. BM_WillmoreFactorize times one fresh factorisation.
+/// A seed sheet with its Willmore pattern (Navier boundary) and stepper.
+struct WillmoreSetup {
+  explicit WillmoreSetup(const bench::SeedSize& size)
+      : mesh(bench::seed_sheet(size)),
+        topology(build_topology(mesh)),
+        flow(build_flow_topology(topology, 1)),
+        pattern(build_willmore_pattern(topology, flow.basis, surface_pieces(topology), {})),
+        stepper(flow.basis, pattern) {}
+  ControlMesh mesh;
+  Topology topology;
+  FlowTopology flow;
+  WillmorePattern pattern;
+  WillmoreStepper stepper;
+};
+
+/// Willmore steps at the seed's Table 5 sizes. The first step (which factors the system) runs
+/// before the timing; the timed steps continue the flow and refine the kept factors,
+/// refactoring when they go stale — the per-step cost a run sees. BM_WillmoreFactorize times
+/// one fresh factorisation.
 void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size) {
-  const ControlMesh m = bench::seed_sheet(size);
-  const Topology t = build_topology(m);
-  const FlowTopology ft = build_flow_topology(t, 1);
-  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, surface_pieces(t), {});
-  WillmoreStepper stepper(ft.basis, pattern);
+  WillmoreSetup w(size);
   std::vector<KnotGeometry> geometry;
-  Points X = m.positions;
+  Points X = w.mesh.positions;
   const double tau = 1e-4;
-  evaluate_knot_geometry(ft.basis, X, geometry);
-  stepper.assemble(geometry, X, tau);
+  StepTimes first;
   try {
-    stepper.solve(X);
-  } catch (const NumericalError& e) {
+    timed_step(w.flow.basis, w.stepper, X, geometry, tau, first);
+  } catch (const NumericalError& e) {  // e.g. out of memory (Fig. 7 needs more than 20 GB)
     state.SkipWithError(e.what());
     return;
   }
-  const int factorizations_before = stepper.factorizations();
-  using Clock = std::chrono::steady_clock;
-  double geometry_s = 0, assemble_s = 0, solve_s = 0;
-  int sweeps = 0;
-  for (auto _ : state) {
-    const auto t0 = Clock::now();
-    evaluate_knot_geometry(ft.basis, X, geometry);
-    const auto t1 = Clock::now();
-    stepper.assemble(geometry, X, tau);
-    const auto t2 = Clock::now();
-    sweeps += stepper.solve(X).iterations;
-    const auto t3 = Clock::now();
-    geometry_s += std::chrono::duration<double>(t1 - t0).count();
-    assemble_s += std::chrono::duration<double>(t2 - t1).count();
-    solve_s += std::chrono::duration<double>(t3 - t2).count();
-  }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["geometry_ms"] = 1e3 * geometry_s / n;
-  state.counters["assemble_ms"] = 1e3 * assemble_s / n;
-  state.counters["solve_ms"] = 1e3 * solve_s / n;
-  state.counters["sweeps"] = sweeps / n;
-  state.counters["refactors"] = stepper.factorizations() - factorizations_before;
-  state.counters["vertices"] = t.num_vertices();
-  state.counters["unknowns"] = 3 * pattern.num_blocks;
-  state.counters["nonzeros"] = static_cast<double>(pattern.matrix.nonZeros());
+  const int factorizations_before = w.stepper.factorizations();
+  StepTimes times;
+  for (auto _ : state) timed_step(w.flow.basis, w.stepper, X, geometry, tau, times);
+  report_step_times(state, times);
+  state.counters["sweeps"] = times.solver_iterations / static_cast<double>(state.iterations());
+  state.counters["refactors"] = w.stepper.factorizations() - factorizations_before;
+  state.counters["vertices"] = w.topology.num_vertices();
+  state.counters["unknowns"] = 3 * w.pattern.num_blocks;
+  state.counters["nonzeros"] = static_cast<double>(w.pattern.matrix.nonZeros());
 }
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig1, bench::kFig1)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6, bench::kFig6)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig7, bench::kFig7)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 void BM_WillmoreFactorize(benchmark::State& state, bench::SeedSize size) {
-  const ControlMesh m = bench::seed_sheet(size);
-  const Topology t = build_topology(m);
-  const FlowTopology ft = build_flow_topology(t, 1);
-  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, surface_pieces(t), {});
-  WillmoreStepper stepper(ft.basis, pattern);
+  WillmoreSetup w(size);
   std::vector<KnotGeometry> geometry;
-  evaluate_knot_geometry(ft.basis, m.positions, geometry);
-  stepper.assemble(geometry, m.positions, 1e-4);
+  evaluate_knot_geometry(w.flow.basis, w.mesh.positions, geometry);
+  w.stepper.assemble(geometry, w.mesh.positions, 1e-4);
   UmfpackLu lu;
   for (auto _ : state) {
     try {
-      lu.factorize(stepper.matrix());
-    } catch (const NumericalError& e) {  // e.g. out of memory (Fig. 7 needs more than 20 GB)
+      lu.factorize(w.stepper.matrix());
+    } catch (const NumericalError& e) {
       state.SkipWithError(e.what());
       break;
     }
