@@ -25,18 +25,12 @@ import { tmpdir } from 'node:os';
 import { basename, dirname, join, normalize, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import YAML from 'yaml';
+import { createChecks } from './checks.mjs';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const binary = process.argv[2] && resolve(process.argv[2]);
 
-let passed = 0;
-let failed = 0;
-const check = (ok, message) => {
-  if (ok) ++passed;
-  else ++failed;
-  console.log(`${ok ? 'ok  ' : 'FAIL'} ${message}`);
-  return ok;
-};
+const { check, finish } = createChecks();
 const note = (message) => console.log(`note ${message}`);
 const read = (path) => readFileSync(join(root, path), 'utf8');
 const run = (cmd, args, options = {}) => spawnSync(cmd, args, { encoding: 'utf8', ...options });
@@ -309,5 +303,4 @@ async function checkServerStarts() {
 }
 
 await checkBinary();
-console.log(`${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
+finish();

@@ -15,6 +15,7 @@ import { spawnSync } from 'node:child_process';
 import { readdirSync, readFileSync } from 'node:fs';
 import { basename, dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { createChecks } from '../../scripts/checks.mjs';
 import { ajvValidate, blamedPointer, schemaDir } from './ajv.mjs';
 
 const verdictsProgram = process.argv[2];
@@ -66,8 +67,7 @@ const cpp = new Map();
 }
 const ajv = ajvValidate(join(schemaDir, 'job.schema.json'), files);
 
-let passed = 0;
-let failed = 0;
+const { check, finish } = createChecks();
 const counts = { accept: 0, 400: 0, 422: 0 };
 for (const file of files) {
   const name = basename(file);
@@ -94,19 +94,10 @@ for (const file of files) {
     }
   }
   if (c && c.verdict in counts) ++counts[c.verdict];
-  if (problems.length) {
-    ++failed;
-    console.log(`FAIL ${name}\n  ${problems.join('\n  ')}`);
-  } else {
-    ++passed;
-    console.log(`ok   ${name}: C++ ${c.verdict}${c.pointer ? ` at ${c.pointer}` : ''}, ajv ${a.valid ? 'valid' : 'invalid'}`);
-  }
+  check(!problems.length, problems.length ? `${name}\n  ${problems.join('\n  ')}`
+    : `${name}: C++ ${c.verdict}${c.pointer ? ` at ${c.pointer}` : ''}, ajv ${a.valid ? 'valid' : 'invalid'}`);
 }
 // A corpus that lost a kind of case would pass vacuously.
 for (const [verdict, n] of Object.entries(counts))
-  if (n < 10) {
-    ++failed;
-    console.log(`FAIL the corpus has only ${n} cases with C++ verdict ${verdict} (want >= 10)`);
-  }
-console.log(`${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
+  check(n >= 10, `the corpus has ${n} cases with C++ verdict ${verdict} (want >= 10)`);
+finish();

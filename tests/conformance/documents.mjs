@@ -10,6 +10,7 @@
 import { spawnSync } from 'node:child_process';
 import { mkdirSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
 import { basename, join } from 'node:path';
+import { createChecks } from '../../scripts/checks.mjs';
 import { ajvValidate, blamedPointer, schemaDir } from './ajv.mjs';
 
 const [samplesProgram, outDir] = process.argv.slice(2);
@@ -33,13 +34,7 @@ const kinds = {
   job: { schema: 'job', min: 3, breakIt: (d) => { d.flow.time_step = 0; } },
 };
 
-let passed = 0;
-let failed = 0;
-const check = (ok, message) => {
-  if (ok) ++passed;
-  else ++failed;
-  console.log(`${ok ? 'ok  ' : 'FAIL'} ${message}`);
-};
+const { check, finish } = createChecks();
 const samples = readdirSync(outDir).filter((f) => f.endsWith('.json')).sort();
 const read = (file) => JSON.parse(readFileSync(join(outDir, file), 'utf8'));
 
@@ -70,5 +65,4 @@ const metrics = samples.filter((f) => f.startsWith('metrics-')).map(read);
 check(metrics.some((m) => 'volume' in m) && metrics.some((m) => !('volume' in m)), 'metrics with and without volume');
 check(samples.filter((f) => f.startsWith('problem-')).map(read).some((p) => 'pointer' in p), 'a problem with a pointer');
 
-console.log(`${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
+finish();

@@ -10,6 +10,7 @@
 import { readFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { join } from 'node:path';
+import { createChecks } from '../../scripts/checks.mjs';
 import { repo, schemaDir, schemaFiles } from './ajv.mjs';
 
 // The npm tooling lives in scripts/node_modules (scripts/setup); ajv is the one ajv-cli bundles.
@@ -18,13 +19,7 @@ const YAML = require('yaml');
 const Ajv2020 = require('ajv/dist/2020').default;
 const addFormats = require('ajv-formats').default ?? require('ajv-formats');
 
-let passed = 0;
-let failed = 0;
-const check = (ok, message) => {
-  if (ok) ++passed;
-  else ++failed;
-  if (!ok) console.log(`FAIL ${message}`);
-};
+const { check, finish } = createChecks({ quiet: true });
 
 const text = readFileSync(process.argv[2] ?? join(schemaDir, 'openapi.yaml'), 'utf8');
 const parsed = YAML.parseDocument(text, { uniqueKeys: true, strict: true, prettyErrors: true });
@@ -110,5 +105,4 @@ const endpoints = [
 for (const [method, path] of endpoints) check(doc.paths?.[path]?.[method] !== undefined, `${method.toUpperCase()} ${path} is documented`);
 
 console.log(`openapi.yaml: ${refs} $refs, ${compiled} schemas, ${Object.keys(doc.paths ?? {}).length} paths`);
-console.log(`${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
+finish();
