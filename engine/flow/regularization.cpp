@@ -10,6 +10,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/sparse_rows.h"
+#include "engine/mesh/vector_area.h"
 #include "engine/subdivision/limit.h"
 
 namespace subflow {
@@ -21,13 +22,6 @@ constexpr double kSolverTolerance = 1e-10;  // relative residual of every solve 
 constexpr double kStallFraction = 1e-4;     // "stalled": E fell by less than this, relative
 
 Vec3 row(const Points& X, int v) { return X.row(v).transpose(); }
-
-/// Vector area of face f: ½ Σ p_k × p_{k+1}; for a quad ½ (p2 − p0) × (p3 − p1).
-Vec3 vector_area(const Topology& t, const Points& X, int f) {
-  const Face& F = t.face(f);
-  if (F.is_quad()) return 0.5 * (row(X, F[2]) - row(X, F[0])).cross(row(X, F[3]) - row(X, F[1]));
-  return 0.5 * (row(X, F[1]) - row(X, F[0])).cross(row(X, F[2]) - row(X, F[0]));
-}
 
 std::string edge_name(int a, int b) {
   std::ostringstream s;
@@ -41,7 +35,7 @@ double target_edge_length(const Topology& t, const Points& X) {
   double tri_area = 0, quad_area = 0;
   int tris = 0, quads = 0;
   for (int f = 0; f < t.num_faces(); ++f) {
-    const double area = vector_area(t, X, f).norm();
+    const double area = face_vector_area(t, X, f).norm();
     if (t.face(f).is_quad()) {
       quad_area += area;
       ++quads;
@@ -179,8 +173,7 @@ Vec3 Regularizer::normal(const Points& X, int u) const {
     const double len = n.norm();
     if (len > 0 && std::isfinite(len)) return n / len;
   }
-  Vec3 n = Vec3::Zero();  // area-weighted control normal
-  for (int h : topo_.outgoing(moving_[u])) n += vector_area(topo_, X, topo_.face_of(h));
+  const Vec3 n = vertex_vector_area(topo_, X, moving_[u]);  // area-weighted control normal
   const double len = n.norm();
   if (!(len > 0) || !std::isfinite(len))
     throw NumericalError("regularisation: no tangent plane at vertex " + std::to_string(moving_[u]) +

@@ -2,6 +2,8 @@
 
 #include <Eigen/Dense>
 
+#include "engine/mesh/vector_area.h"
+
 namespace subflow {
 
 TangentialRelaxation::TangentialRelaxation(const Topology& t, const std::vector<char>& moving, const Points& X0)
@@ -39,15 +41,7 @@ TangentialRelaxation::TangentialRelaxation(const Topology& t, const std::vector<
 }
 
 Eigen::Vector3d TangentialRelaxation::normal(const Points& X, int i) const {
-  const int v = vertices_[i];
-  const Eigen::Vector3d x = X.row(v).transpose();
-  Eigen::Vector3d n = Eigen::Vector3d::Zero();
-  // Area-weighted normal: the corner of every face at v, (next − x) × (previous − x).
-  for (const int h : topology_.outgoing(v)) {
-    const Eigen::Vector3d a = X.row(topology_.target(h)).transpose() - x;
-    const Eigen::Vector3d b = X.row(topology_.origin(topology_.prev(h))).transpose() - x;
-    n += a.cross(b);
-  }
+  const Eigen::Vector3d n = vertex_vector_area(topology_, X, vertices_[i]);
   const double length = n.norm();
   return length > 0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::UnitZ();
 }
