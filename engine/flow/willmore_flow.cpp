@@ -112,7 +112,7 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
     stiff_.assign(packed, 0.0);
     for (auto& c : coupling_) c.assign(packed, 0.0);
     const std::size_t full = static_cast<std::size_t>(n) * n;
-    for (auto& d : normal_transport_) d.assign(normal_ ? full : 0, 0.0);
+    for (auto& d : normal_transport_) d.assign(full, 0.0);
     gs_.resize(n);
     gt_.resize(n);
     w_.resize(n);
@@ -149,28 +149,26 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
         }
         row += n - a;
       }
-      if (normal_) {
-        // ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ: φ_a w_b nᵀ per knot, w_b = n_s gs_b + n_t gt_b.
-        for (int b = 0; b < n; ++b) w_[b] = G.ns * gs_[b] + G.nt * gt_[b];
-        const double n0 = G.n.x(), n1 = G.n.y(), n2 = G.n.z();
-        for (int a = 0; a < n; ++a) {
-          const double fa = phi[a];
-          const std::size_t at = static_cast<std::size_t>(a) * n;
-          double* d0 = normal_transport_[0].data() + at;
-          double* d1 = normal_transport_[1].data() + at;
-          double* d2 = normal_transport_[2].data() + at;
-          double* d3 = normal_transport_[3].data() + at;
-          double* d4 = normal_transport_[4].data() + at;
-          double* d5 = normal_transport_[5].data() + at;
-          double* d6 = normal_transport_[6].data() + at;
-          double* d7 = normal_transport_[7].data() + at;
-          double* d8 = normal_transport_[8].data() + at;
-          for (int b = 0; b < n; ++b) {
-            const double v0 = fa * w_[b].x(), v1 = fa * w_[b].y(), v2 = fa * w_[b].z();
-            d0[b] += v0 * n0, d1[b] += v0 * n1, d2[b] += v0 * n2;
-            d3[b] += v1 * n0, d4[b] += v1 * n1, d5[b] += v1 * n2;
-            d6[b] += v2 * n0, d7[b] += v2 * n1, d8[b] += v2 * n2;
-          }
+      // ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ: φ_a w_b nᵀ per knot, w_b = n_s gs_b + n_t gt_b.
+      for (int b = 0; b < n; ++b) w_[b] = G.ns * gs_[b] + G.nt * gt_[b];
+      const double n0 = G.n.x(), n1 = G.n.y(), n2 = G.n.z();
+      for (int a = 0; a < n; ++a) {
+        const double fa = phi[a];
+        const std::size_t at = static_cast<std::size_t>(a) * n;
+        double* d0 = normal_transport_[0].data() + at;
+        double* d1 = normal_transport_[1].data() + at;
+        double* d2 = normal_transport_[2].data() + at;
+        double* d3 = normal_transport_[3].data() + at;
+        double* d4 = normal_transport_[4].data() + at;
+        double* d5 = normal_transport_[5].data() + at;
+        double* d6 = normal_transport_[6].data() + at;
+        double* d7 = normal_transport_[7].data() + at;
+        double* d8 = normal_transport_[8].data() + at;
+        for (int b = 0; b < n; ++b) {
+          const double v0 = fa * w_[b].x(), v1 = fa * w_[b].y(), v2 = fa * w_[b].z();
+          d0[b] += v0 * n0, d1[b] += v0 * n1, d2[b] += v0 * n2;
+          d3[b] += v1 * n0, d4[b] += v1 * n1, d5[b] += v1 * n2;
+          d6[b] += v2 * n0, d7[b] += v2 * n1, d8[b] += v2 * n2;
         }
       }
     }
@@ -193,7 +191,7 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
             static constexpr int kIndex[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
             for (int r = 0; r < 3; ++r)
               for (int cc = 0; cc < 3; ++cc) {
-                const double d = normal_ ? normal_transport_[3 * r + cc][ab] : 0.0;
+                const double d = normal_transport_[3 * r + cc][ab];
                 A_.valuePtr()[slot(xa, kab[1], r, cc)] += tau * (c[kIndex[r][cc]] - d);
               }
           }

@@ -5,9 +5,9 @@
 //   (W2) ∫ 𝐇 ψ dA + ½ ∫ (∇x)ᵀ∇ψ dA − ½ ∫_∂S n_c ψ ds = 0                    ψ ∈ A
 // semi-implicit in time (geometry frozen at step k, the nonlinear term linearised as
 // 2(H_k² − K_k) n_k n_kᵀ 𝐇^{k+1}), giving one non-symmetric block system per step
-//   [ M_II ⊗ I3      τ (C − B)_IA ] [X]   [ (M_II ⊗ I3) X^k                ]
-//   [ ½ L_AI ⊗ I3    M_AA ⊗ I3    ] [Y] = [ ½ b_A − ½ (L_AB ⊗ I3) X_B       ]
-// with B_ij = ∫⟨∇φ_i,∇φ_j⟩ n nᵀ dA and C_ij = ∫ 2(H² − K) φ_i φ_j n nᵀ dA.
+//   [ M_II ⊗ I3      τ (C − B − D)_IA ] [X]   [ (M_II ⊗ I3) X^k            ]
+//   [ ½ L_AI ⊗ I3    M_AA ⊗ I3        ] [Y] = [ ½ b_A − ½ (L_AB ⊗ I3) X_B   ]
+// with B_ij = ∫⟨∇φ_i,∇φ_j⟩ n nᵀ dA, C_ij = ∫ 2(H² − K) φ_i φ_j n nᵀ dA and D below.
 //
 // Correction to the seed's (W1) (ENGINE.md §6.2 follows it): tested with the vector functions
 // φ e_i, its term ∫ [nᵀ(∇φ ⊙ ∇𝐇)] n integrates by parts to −∫ φ (ΔH n + ⟨∇n, ∇H⟩), so the
@@ -15,9 +15,10 @@
 // tangential one wherever H varies. That tangential part only reparametrises the surface in
 // the continuum, but it slides control points (the drift of closed surfaces in ENGINE.md §11,
 // and an O(1) control-point velocity on the Clifford torus, a Willmore surface). The stepper
-// adds D_ij = ∫ φ_i ⟨∇n, ∇φ_j⟩ nᵀ dA to the coupling, τ(C − B − D), which cancels it: the
-// velocity is normal and the Clifford torus's discrete velocity falls as O(h⁴) (tests). A = the interior
-// vertices plus the curve vertices (per piece) with a prescribed co-normal; on curve sides
+// adds D_ij = ∫ φ_i ⟨∇n, ∇φ_j⟩ nᵀ dA to the coupling, which cancels it: the velocity is
+// normal and the Clifford torus's discrete velocity falls as O(h⁴) (tests).
+//
+// A = the interior vertices plus the curve vertices (per piece) with a prescribed co-normal; on curve sides
 // without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero co-normal).
 // Solved by UMFPACK's sparse LU, the factors kept across steps and refined against each new
 // matrix (StaleLuSolver): the system drifts slowly with the geometry, so most steps cost a few
@@ -95,7 +96,6 @@ class WillmoreStepper {
   // Full n×n per 3x3 entry: ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ dA, the term that makes the velocity normal.
   std::array<std::vector<double>, 9> normal_transport_;
   std::vector<Eigen::Vector3d> w_;  // per support vertex at one knot: n_s gs_b + n_t gt_b
-  bool normal_ = true;
 };
 
 }  // namespace subflow
