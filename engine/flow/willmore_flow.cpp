@@ -55,24 +55,42 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
     std::sort(r.begin(), r.end());
     r.erase(std::unique(r.begin(), r.end()), r.end());
   }
-  // Scalar CSR with full 3x3 blocks: row 3R + r holds 3 columns per block of block row R.
+  std::vector<char> is_x(p.num_blocks, 0);
+  for (const int b : p.x_block)
+    if (b >= 0) is_x[b] = 1;
+  // Only the coupling τ(C − B − D) (position rows, 𝐇 columns) has full 3x3 blocks; mass and
+  // stiffness blocks are multiples of I3 and store their diagonal alone. Scalar row 3R + r holds,
+  // per block C of block row R in order, columns 3C..3C+2 (full) or 3C + r (diagonal): the
+  // offset of a block within the row is the same for r = 0, 1, 2.
+  auto full = [&](int R, int C) { return is_x[R] && !is_x[C]; };
+  std::vector<std::vector<int>> offset(p.num_blocks);
   const int N = 3 * p.num_blocks;
   std::vector<int> outer(N + 1, 0), inner;
-  for (int R = 0; R < p.num_blocks; ++R)
+  for (int R = 0; R < p.num_blocks; ++R) {
+    int width = 0;
+    for (int C : row[R]) {
+      offset[R].push_back(width);
+      width += full(R, C) ? 3 : 1;
+    }
     for (int r = 0; r < 3; ++r) {
       for (int C : row[R])
-        for (int c = 0; c < 3; ++c) inner.push_back(3 * C + c);
+        if (full(R, C))
+          for (int c = 0; c < 3; ++c) inner.push_back(3 * C + c);
+        else
+          inner.push_back(3 * C + r);
       outer[3 * R + r + 1] = static_cast<int>(inner.size());
     }
+  }
   p.matrix.resize(N, N);
   p.matrix.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
   std::copy(outer.begin(), outer.end(), p.matrix.outerIndexPtr());
   std::copy(inner.begin(), inner.end(), p.matrix.innerIndexPtr());
   std::fill(p.matrix.valuePtr(), p.matrix.valuePtr() + inner.size(), 0.0);
-  // Scatter: position of each block within its block row.
+  // Scatter: offset of each block within its scalar rows.
   auto position = [&](int R, int C) {
     if (R < 0 || C < 0) return -1;
-    return static_cast<int>(std::lower_bound(row[R].begin(), row[R].end(), C) - row[R].begin());
+    const auto k = std::lower_bound(row[R].begin(), row[R].end(), C) - row[R].begin();
+    return offset[R][static_cast<std::size_t>(k)];
   };
   p.scatter_first.push_back(0);
   int current = 0;
@@ -98,6 +116,8 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
   std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
   rhs_.setZero();
   const WillmorePattern& p = pattern_;
+  double* values = A_.valuePtr();
+  const int* outer = A_.outerIndexPtr();
   // Boundary integrals: ½ b on the rows of the sides' 𝐇 blocks.
   for (std::size_t i = 0; i < p.sides.size(); ++i) rhs_.segment<3>(3 * p.side_block[i]) += 0.5 * p.sides[i].integral;
 
@@ -105,103 +125,40 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
     const int* y_of = p.y_of_support.data() + table_.support_first[e];
-    // The element matrices are symmetric in (a, b) and n nᵀ is symmetric: accumulate the upper
-    // triangle a ≤ b only, row by row (packed), and the six distinct entries of each coupling.
-    const std::size_t packed = static_cast<std::size_t>(n) * (n + 1) / 2;
-    mass_.assign(packed, 0.0);
-    stiff_.assign(packed, 0.0);
-    for (auto& c : coupling_) c.assign(packed, 0.0);
-    const std::size_t full = static_cast<std::size_t>(n) * n;
-    for (auto& d : normal_transport_) d.assign(full, 0.0);
-    gs_.resize(n);
-    gt_.resize(n);
-    w_.resize(n);
-    for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
-      const KnotGeometry& G = geometry[q];
-      const double* phi = table_.basis(q, e, kValue);
-      const double* ps = table_.basis(q, e, kDs);
-      const double* pt = table_.basis(q, e, kDt);
-      const double curvature = 2 * (G.H * G.H - G.K);
-      const double nn[6] = {G.n.x() * G.n.x(), G.n.x() * G.n.y(), G.n.x() * G.n.z(),
-                            G.n.y() * G.n.y(), G.n.y() * G.n.z(), G.n.z() * G.n.z()};
-      scaled_metric_gradients(G, ps, pt, n, gs_.data(), gt_.data());
-      std::size_t row = 0;
-      for (int a = 0; a < n; ++a) {
-        const double ma = G.dA * phi[a], ga = gs_[a], ha = gt_[a];
-        double* mass = mass_.data() + row - a;  // indexed by b ≥ a
-        double* stiff = stiff_.data() + row - a;
-        double* c0 = coupling_[0].data() + row - a;
-        double* c1 = coupling_[1].data() + row - a;
-        double* c2 = coupling_[2].data() + row - a;
-        double* c3 = coupling_[3].data() + row - a;
-        double* c4 = coupling_[4].data() + row - a;
-        double* c5 = coupling_[5].data() + row - a;
-        for (int b = a; b < n; ++b) {
-          const double m = ma * phi[b], l = ga * ps[b] + ha * pt[b], w = curvature * m - l;
-          mass[b] += m;
-          stiff[b] += l;
-          c0[b] += w * nn[0];
-          c1[b] += w * nn[1];
-          c2[b] += w * nn[2];
-          c3[b] += w * nn[3];
-          c4[b] += w * nn[4];
-          c5[b] += w * nn[5];
-        }
-        row += n - a;
-      }
-      // ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ: φ_a w_b nᵀ per knot, w_b = n_s gs_b + n_t gt_b.
-      for (int b = 0; b < n; ++b) w_[b] = G.ns * gs_[b] + G.nt * gt_[b];
-      const double n0 = G.n.x(), n1 = G.n.y(), n2 = G.n.z();
-      for (int a = 0; a < n; ++a) {
-        const double fa = phi[a];
-        const std::size_t at = static_cast<std::size_t>(a) * n;
-        double* d0 = normal_transport_[0].data() + at;
-        double* d1 = normal_transport_[1].data() + at;
-        double* d2 = normal_transport_[2].data() + at;
-        double* d3 = normal_transport_[3].data() + at;
-        double* d4 = normal_transport_[4].data() + at;
-        double* d5 = normal_transport_[5].data() + at;
-        double* d6 = normal_transport_[6].data() + at;
-        double* d7 = normal_transport_[7].data() + at;
-        double* d8 = normal_transport_[8].data() + at;
-        for (int b = 0; b < n; ++b) {
-          const double v0 = fa * w_[b].x(), v1 = fa * w_[b].y(), v2 = fa * w_[b].z();
-          d0[b] += v0 * n0, d1[b] += v0 * n1, d2[b] += v0 * n2;
-          d3[b] += v1 * n0, d4[b] += v1 * n1, d5[b] += v1 * n2;
-          d6[b] += v2 * n0, d7[b] += v2 * n1, d8[b] += v2 * n2;
-        }
-      }
-    }
+    element_.reset(n);
+    for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q)
+      element_.add_knot(geometry[q], table_.basis(q, e, kValue), table_.basis(q, e, kDs), table_.basis(q, e, kDt));
     const int* k = p.scatter.data() + p.scatter_first[e];
     for (int a = 0; a < n; ++a) {
       const int xa = p.x_block[s[a]], ya = y_of[a];
+      // The three scalar rows of a block row have equal length: row 3R + r starts r·width on.
+      double* x_rows = xa >= 0 ? values + outer[3 * xa] : nullptr;
+      const int x_width = xa >= 0 ? outer[3 * xa + 1] - outer[3 * xa] : 0;
+      double* y_rows = ya >= 0 ? values + outer[3 * ya] : nullptr;
+      const int y_width = ya >= 0 ? outer[3 * ya + 1] - outer[3 * ya] : 0;
       for (int b = 0; b < n; ++b) {
-        const std::size_t ab = static_cast<std::size_t>(a) * n + b;
-        const int lo = std::min(a, b), hi = std::max(a, b);
-        const std::size_t sym = static_cast<std::size_t>(lo) * n - static_cast<std::size_t>(lo) * (lo - 1) / 2 + (hi - lo);
-        const int* kab = k + 4 * ab;
-        const double m = mass_[sym], l = stiff_[sym];
+        const int* kab = k + 4 * (static_cast<std::size_t>(a) * n + b);
+        const std::size_t ab = element_.packed_index(a, b);
+        const double m = element_.mass(ab), l = element_.stiffness(ab);
         const bool b_moves = p.x_block[s[b]] >= 0;
         if (xa >= 0) {
           if (kab[0] >= 0)
-            for (int r = 0; r < 3; ++r) A_.valuePtr()[slot(xa, kab[0], r, r)] += m;
+            for (int r = 0; r < 3; ++r) x_rows[r * x_width + kab[0]] += m;
           if (kab[1] >= 0) {
-            const double c[6] = {coupling_[0][sym], coupling_[1][sym], coupling_[2][sym],
-                                 coupling_[3][sym], coupling_[4][sym], coupling_[5][sym]};
             static constexpr int kIndex[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
-            for (int r = 0; r < 3; ++r)
-              for (int cc = 0; cc < 3; ++cc) {
-                const double d = normal_transport_[3 * r + cc][ab];
-                A_.valuePtr()[slot(xa, kab[1], r, cc)] += tau * (c[kIndex[r][cc]] - d);
-              }
+            for (int r = 0; r < 3; ++r) {
+              double* entry = x_rows + r * x_width + kab[1];
+              for (int c = 0; c < 3; ++c)
+                entry[c] += tau * (element_.coupling(kIndex[r][c], ab) - element_.transport(r, c, a, b));
+            }
           }
           if (b_moves) rhs_.segment<3>(3 * xa) += m * X.row(s[b]).transpose();
         }
         if (ya >= 0) {
           if (kab[2] >= 0)
-            for (int r = 0; r < 3; ++r) A_.valuePtr()[slot(ya, kab[2], r, r)] += 0.5 * l;
+            for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[2]] += 0.5 * l;
           if (kab[3] >= 0)
-            for (int r = 0; r < 3; ++r) A_.valuePtr()[slot(ya, kab[3], r, r)] += m;
+            for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[3]] += m;
           if (!b_moves) rhs_.segment<3>(3 * ya) -= 0.5 * l * X.row(s[b]).transpose();
         }
       }
@@ -225,6 +182,15 @@ void WillmoreStepper::add_diagonal_shift() {
 SolveReport WillmoreStepper::solve(Points& X) {
   SolveReport report;
   if (pattern_.num_blocks == 0) return report;
+  // Starting guess: the linear extrapolation of the last two solutions, which leaves a residual
+  // of second order in the step instead of first (fewer iterations with the kept factors).
+  if (previous_.size() == solution_.size() && solution_.size() > 0) {
+    guess_.noalias() = 2 * solution_ - previous_;
+    previous_.swap(solution_);
+    solution_.swap(guess_);
+  } else {
+    previous_ = solution_;
+  }
   StaleLuReport lu;
   try {
     lu = solver_.solve(A_, rhs_, solution_);

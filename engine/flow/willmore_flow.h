@@ -26,13 +26,13 @@
 // stalled or needed 50–100 iterations on this indefinite system beyond small meshes.)
 
 #include <Eigen/SparseCore>
-#include <array>
 #include <vector>
 
 #include "engine/fem/basis_table.h"
 #include "engine/fem/knot_geometry.h"
 #include "engine/flow/mean_curvature_flow.h"
 #include "engine/flow/pieces.h"
+#include "engine/flow/willmore_element.h"
 #include "engine/solvers/stale_lu_solver.h"
 
 namespace subflow {
@@ -46,10 +46,12 @@ struct WillmorePattern {
   std::vector<ConormalSide> sides;    // curve sides with co-normals: their 𝐇 blocks follow
   std::vector<int> side_block;        // per side
   Pieces pieces;
-  Eigen::SparseMatrix<double, Eigen::RowMajor> matrix;  // full 3x3 blocks
+  /// Full 3x3 blocks for the coupling (position rows, 𝐇 columns), diagonals alone for the mass
+  /// and stiffness blocks; the three scalar rows of a block row have the same length.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> matrix;
   std::vector<int> y_of_support;      // parallel to BasisTable::support: 𝐇 block of (a, piece of e), or -1
-  /// Per element: for each (a, b) of its support, 4 block positions k (XX, XY, YX, YY) within
-  /// block row of a, or -1.
+  /// Per element: for each (a, b) of its support, the offsets of its 4 blocks (XX, XY, YX, YY)
+  /// within the scalar rows of a's block rows, or -1.
   std::vector<std::size_t> scatter_first;
   std::vector<int> scatter;
 };
@@ -72,11 +74,6 @@ class WillmoreStepper {
   int factorizations() const { return solver_.factorizations(); }
 
  private:
-  /// Slot of scalar entry (3 R + r, 3 C + c) where C is the k-th block of block row R.
-  int slot(int R, int k, int r, int c) const {
-    return A_.outerIndexPtr()[3 * R + r] + 3 * k + c;
-  }
-
   const BasisTable& table_;
   /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
   void add_diagonal_shift();
@@ -87,15 +84,9 @@ class WillmoreStepper {
   bool shifted_ = false;
   double shift_ = 0;
   std::vector<int> diagonal_;  // value indices of A_'s diagonal
-  Eigen::VectorXd rhs_, solution_;  // the solution is the next step's starting guess
+  Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
   StaleLuSolver solver_;
-  // Element matrices, upper triangle packed by rows: mass, stiffness, and the six distinct
-  // entries of the coupling Σ (2(H²−K) φ_a φ_b − ⟨∇φ_a,∇φ_b⟩) dA n nᵀ.
-  std::vector<double> mass_, stiff_, gs_, gt_;
-  std::array<std::vector<double>, 6> coupling_;
-  // Full n×n per 3x3 entry: ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ dA, the term that makes the velocity normal.
-  std::array<std::vector<double>, 9> normal_transport_;
-  std::vector<Eigen::Vector3d> w_;  // per support vertex at one knot: n_s gs_b + n_t gt_b
+  WillmoreElementMatrices element_;
 };
 
 }  // namespace subflow

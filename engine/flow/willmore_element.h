@@ -1,0 +1,45 @@
+#pragma once
+// The element matrices of the Willmore block system (willmore_flow.h), accumulated knot by
+// knot over one element's support of n basis functions:
+//   mass       ∫ φ_a φ_b dA                      (symmetric: upper triangle, packed by rows)
+//   stiffness  ∫ ⟨∇φ_a, ∇φ_b⟩ dA                 (packed)
+//   coupling   ∫ (2(H² − K) φ_a φ_b − ⟨∇φ_a, ∇φ_b⟩) n nᵀ dA, its six distinct entries (packed)
+//   transport  ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ dA, nine full n×n blocks (not symmetric)
+// This is most of the work of a Willmore step. The knot kernel is built twice, for x86-64-v3
+// (AVX2 + FMA) and the baseline, and picked at load time for the CPU that runs it.
+
+#include <cstddef>
+#include <vector>
+
+#include "engine/fem/knot_geometry.h"
+
+namespace subflow {
+
+class WillmoreElementMatrices {
+ public:
+  /// Zeroes the matrices for a support of n functions.
+  void reset(int n);
+  /// Adds the share of one knot; phi, ps, pt: the support's values and derivatives there.
+  void add_knot(const KnotGeometry& G, const double* phi, const double* ps, const double* pt);
+
+  /// Index of (a, b) in the packed upper triangles (either order).
+  std::size_t packed_index(int a, int b) const {
+    const std::size_t lo = static_cast<std::size_t>(a < b ? a : b), hi = static_cast<std::size_t>(a < b ? b : a);
+    return lo * n_ - lo * (lo - 1) / 2 + (hi - lo);
+  }
+  double mass(std::size_t ab) const { return upper_[ab]; }
+  double stiffness(std::size_t ab) const { return upper_[packed_ + ab]; }
+  /// Entry k of the coupling's symmetric 3x3 block (xx, xy, xz, yy, yz, zz).
+  double coupling(int k, std::size_t ab) const { return upper_[(2 + k) * packed_ + ab]; }
+  /// Entry (r, c) of the transport's 3x3 block (a, b).
+  double transport(int r, int c, int a, int b) const {
+    return transport_[static_cast<std::size_t>(3 * r + c) * full_ + static_cast<std::size_t>(a) * n_ + b];
+  }
+
+ private:
+  int n_ = 0;
+  std::size_t packed_ = 0, full_ = 0;
+  std::vector<double> upper_, transport_, gs_, gt_, w_;
+};
+
+}  // namespace subflow
