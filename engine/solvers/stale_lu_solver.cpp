@@ -1,12 +1,19 @@
 #include "engine/solvers/stale_lu_solver.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include "engine/core/errors.h"
 
 namespace subflow {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+}  // namespace
 
 StaleLuSolver::StaleLuSolver(StaleLuOptions options) : options_(options) {
   krylov_.preconditioner().set(&lu_);
@@ -30,7 +37,10 @@ double StaleLuSolver::relative_residual(const Matrix& a, const Eigen::VectorXd& 
 }
 
 bool StaleLuSolver::factor_and_solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, StaleLuReport& report) {
+  const auto start = Clock::now();
   lu_.factorize(a);
+  factor_seconds_ = seconds_since(start);
+  extra_seconds_ = 0;
   ++factorizations_;
   stale_ = false;
   report.factorized = true;
@@ -61,18 +71,22 @@ StaleLuReport StaleLuSolver::solve(const Matrix& a, const Eigen::VectorXd& b, Ei
     converged = factor_and_solve(a, b, x, report);
   } else {
     // Probe the stale factors with a couple of iterations and go on only if, at the rate they
-    // show, the rest of the budget reaches the tolerance: otherwise a fresh factorisation is
-    // cheaper than iterating on.
-    const double start = relative_residual(a, b, x);
-    converged = start <= options_.tolerance || iterate(a, b, x, kProbeIterations, report);
-    if (!converged && report.residual < start) {
-      const double rate = std::pow(report.residual / start, 1.0 / std::max(report.iterations, 1));
+    // show, the rest of the budget reaches the tolerance in less time than a factorisation.
+    const auto start = Clock::now();
+    const double initial = relative_residual(a, b, x);
+    converged = initial <= options_.tolerance || iterate(a, b, x, kProbeIterations, report);
+    if (!converged && report.residual < initial && report.iterations > 0) {
+      const double rate = std::pow(report.residual / initial, 1.0 / report.iterations);
       const double needed = std::log(options_.tolerance / report.residual) / std::log(rate);
-      if (needed <= options_.max_iterations - kProbeIterations)
+      const double per_iteration = seconds_since(start) / report.iterations;
+      if (needed <= options_.max_iterations - kProbeIterations && needed * per_iteration < factor_seconds_)
         converged = iterate(a, b, x, options_.max_iterations - kProbeIterations, report);
     }
+    if (converged && report.iterations > 1) {
+      extra_seconds_ += seconds_since(start) * (report.iterations - 1) / report.iterations;
+      if (extra_seconds_ >= factor_seconds_) stale_ = true;
+    }
     if (!converged) converged = factor_and_solve(a, b, x, report);
-    else if (report.iterations > options_.refactor_after) stale_ = true;
   }
   if (!converged) {
     char text[96];

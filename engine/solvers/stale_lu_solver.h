@@ -1,14 +1,18 @@
 #pragma once
 // Solves a sequence of sparse systems A_k x = b_k whose matrices drift slowly (one per time
 // step of a flow) with one LU factorisation kept across many of them: BiCGSTAB preconditioned
-// by the stale factors, started from the caller's guess (the previous step's solution). While
-// A_k is close to the factored matrix, the preconditioned operator is close to the identity
-// and a step costs one or two iterations (a few matrix-vector products and triangular solves)
-// instead of a factorisation. A solve whose first iterations with the stale factors do not cut
-// the residual tenfold each, or that does not converge, factors its matrix afresh at once; one
-// that needs more than `refactor_after` iterations marks the factors stale for the next solve.
-// The result is the solution of the current system to `tolerance`, not an approximation of
-// the method: only the cost depends on how stale the factors are.
+// by the stale factors, started from the caller's guess. While A_k is close to the factored
+// matrix, the preconditioned operator is close to the identity and a step costs one or two
+// iterations (a few matrix-vector products and triangular solves) instead of a factorisation.
+//
+// When to factor afresh is a cost decision (ski rental): the solver times its factorisations
+// and its iterations. A solve whose first iterations predict more iteration time than a
+// factorisation costs, or that does not converge, factors its matrix at once; and once the
+// iterations beyond the first of all solves since the last factorisation have cost as much as
+// it did, the next solve factors. So a run never pays more than about twice the better of
+// "always factor" and "never factor", on meshes where a factorisation costs 30 triangular
+// solves as on those where it costs 300. The result is the solution of the current system to
+// `tolerance` either way: only the cost depends on how stale the factors are.
 
 #include <Eigen/Core>
 #include <Eigen/IterativeLinearSolvers>
@@ -19,8 +23,7 @@ namespace subflow {
 
 struct StaleLuOptions {
   double tolerance = 1e-10;  // ‖b − A x‖ ≤ tolerance ‖b‖
-  int refactor_after = 3;    // BiCGSTAB iterations beyond which the next solve refactors
-  int max_iterations = 6;   // then factor the current matrix and solve again
+  int max_iterations = 40;   // BiCGSTAB iterations with stale factors before factoring afresh
 };
 
 struct StaleLuReport {
@@ -74,6 +77,8 @@ class StaleLuSolver {
   UmfpackLu lu_;
   bool stale_ = true;
   int factorizations_ = 0;
+  double factor_seconds_ = 0;  // the last factorisation took this long
+  double extra_seconds_ = 0;   // iterations beyond the first per solve since then took this long
   Eigen::BiCGSTAB<Matrix, StaleLuPreconditioner> krylov_;
   Eigen::VectorXd residual_, direct_;
 };

@@ -35,7 +35,7 @@ std::string status_text(int status) {
 
 }  // namespace
 
-UmfpackLu::UmfpackLu() {
+UmfpackLu::UmfpackLu(double max_factor_bytes) : max_factor_bytes_(max_factor_bytes) {
   single_threaded_blas();
   umfpack_dl_defaults(control_);
   // No refinement inside UMFPACK: its refinement repeats a matrix-vector product and a solve
@@ -70,8 +70,23 @@ void UmfpackLu::analyze(const Matrix& a) {
   // long interface, whose workspace is not limited to 2^31 entries (the Fig. 7 size needs it).
   outer_.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1);
   inner_.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
-  const int status = umfpack_dl_symbolic(n, n, outer_.data(), inner_.data(), a.valuePtr(), &symbolic_, control_, nullptr);
+  // Large systems: UMFPACK compares its orderings (AMD, METIS, nested dissection) by their fill
+  // and keeps the best. On the Fig. 7 Willmore system (255k unknowns) AMD's factors would need
+  // ~55 GB, METIS's 13 GB; on small ones AMD is best and the comparison is not worth its time.
+  control_[UMFPACK_ORDERING] = n > kCompareOrderingsAbove ? UMFPACK_ORDERING_BEST : UMFPACK_ORDERING_AMD;
+  double info[UMFPACK_INFO];
+  const int status = umfpack_dl_symbolic(n, n, outer_.data(), inner_.data(), a.valuePtr(), &symbolic_, control_, info);
   if (status != UMFPACK_OK) throw NumericalError("sparse LU analysis failed: " + status_text(status));
+  const double estimate = info[UMFPACK_NUMERIC_SIZE_ESTIMATE] * info[UMFPACK_SIZE_OF_UNIT];
+  if (estimate > max_factor_bytes_) {
+    free_symbolic();
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "the system (%ld unknowns) is too large for the direct solver: its LU factors are estimated at "
+                  "%.3g GB, above the limit of %.3g GB",
+                  static_cast<long>(n), estimate / 1e9, max_factor_bytes_ / 1e9);
+    throw NumericalError(text);
+  }
 }
 
 void UmfpackLu::factorize(const Matrix& a) {

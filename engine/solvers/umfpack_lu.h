@@ -20,7 +20,10 @@ class UmfpackLu {
  public:
   using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
-  UmfpackLu();
+  /// `max_factor_bytes`: patterns whose LU factors UMFPACK's analysis estimates above this are
+  /// refused (an upper bound, 2–10× the actual size on the Willmore systems). A job must fail
+  /// with a reason rather than drive the process that runs it out of memory.
+  explicit UmfpackLu(double max_factor_bytes = kMaxFactorBytes);
   ~UmfpackLu();
   UmfpackLu(const UmfpackLu&) = delete;
   UmfpackLu& operator=(const UmfpackLu&) = delete;
@@ -35,6 +38,11 @@ class UmfpackLu {
   /// x = A⁻¹ b with the last factorisation (no iterative refinement: StaleLuSolver refines).
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
 
+  /// Default factor limit: 8 GB of estimate, so that the two workers of a 24 GB machine fit
+  /// even at the limit. (The seed's Fig. 7 Willmore system, 255k unknowns, is estimated at 28 GB.)
+  static constexpr double kMaxFactorBytes = 8e9;
+  /// Systems with more unknowns than this are ordered by the best of UMFPACK's orderings.
+  static constexpr long kCompareOrderingsAbove = 50000;
   /// Factorisations whose reciprocal condition estimate falls below this are refused.
   static constexpr double kSingularRcond = 1e-13;
   /// The reciprocal condition estimate of the last factorisation.
@@ -53,6 +61,7 @@ class UmfpackLu {
   std::vector<std::int64_t> outer_, inner_;  // the analysed pattern, 64-bit
   void* symbolic_ = nullptr;
   void* numeric_ = nullptr;
+  double max_factor_bytes_;
   double control_[20];
   std::size_t factor_nonzeros_ = 0;
   double rcond_ = 0;

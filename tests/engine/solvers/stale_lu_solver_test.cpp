@@ -5,6 +5,7 @@
 
 #include <Eigen/SparseLU>
 #include <random>
+#include <string>
 
 #include "engine/core/errors.h"
 #include "engine/solvers/stale_lu_solver.h"
@@ -55,6 +56,23 @@ TEST(UmfpackLu, SingularMatrixIsANumericalError) {
   for (int k = a.outerIndexPtr()[10]; k < a.outerIndexPtr()[11]; ++k) a.valuePtr()[k] = 0;  // a zero row
   UmfpackLu lu;
   EXPECT_THROW(lu.factorize(a), NumericalError);
+}
+
+TEST(UmfpackLu, FactorsEstimatedAboveTheLimitAreRefusedWithTheirSize) {
+  const Matrix a = random_matrix(400, 3);
+  UmfpackLu unlimited;
+  unlimited.factorize(a);
+  // The estimate bounds the actual factors (nonzeros of 8-byte values plus their indices).
+  const double actual = 8.0 * static_cast<double>(unlimited.factor_nonzeros());
+  UmfpackLu limited(actual / 2);
+  try {
+    limited.factorize(a);
+    FAIL() << "a system above the factor limit was factored";
+  } catch (const NumericalError& e) {
+    EXPECT_NE(std::string(e.what()).find("too large for the direct solver"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("400 unknowns"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(limited.factorized());
 }
 
 TEST(StaleLuSolver, DriftingMatricesReuseFactorsAndMeetTheTolerance) {
