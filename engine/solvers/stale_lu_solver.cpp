@@ -15,19 +15,19 @@ double seconds_since(Clock::time_point start) { return std::chrono::duration<dou
 
 }  // namespace
 
-StaleLuSolver::StaleLuSolver(StaleLuOptions options) : options_(options) {
-  krylov_.preconditioner().set(&lu_);
-  krylov_.setTolerance(options_.tolerance);
-}
+StaleLuSolver::StaleLuSolver(StaleLuOptions options) : options_(options) {}
 
 bool StaleLuSolver::iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations,
                             StaleLuReport& report) {
-  krylov_.setMaxIterations(max_iterations);
-  krylov_.compute(a);
-  x = krylov_.solveWithGuess(b, x);
-  report.iterations += static_cast<int>(krylov_.iterations());
-  report.residual = krylov_.error();
-  return krylov_.info() == Eigen::Success && x.allFinite();
+  const Gmres::Operator apply = [&a](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
+    out.noalias() = a * v;
+  };
+  const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
+                                              Eigen::Ref<Eigen::VectorXd> out) { lu_.solve(v.data(), out.data()); };
+  const Gmres::Result r = krylov_.solve(apply, precondition, b, x, options_.tolerance, max_iterations);
+  report.iterations += r.iterations;
+  report.residual = r.residual;
+  return r.converged && x.allFinite();
 }
 
 double StaleLuSolver::relative_residual(const Matrix& a, const Eigen::VectorXd& b, const Eigen::VectorXd& x) {
@@ -48,7 +48,7 @@ bool StaleLuSolver::factor_and_solve(const Matrix& a, const Eigen::VectorXd& b, 
   report.residual = relative_residual(a, b, x);
   if (report.residual <= options_.tolerance) return true;
   // Rounding in an ill-conditioned system: polish with the fresh factors, but keep the direct
-  // solution if BiCGSTAB does not improve on it (it can break down so close to the answer).
+  // solution if the iterations do not improve on it.
   direct_ = x;
   const double direct_residual = report.residual;
   if (iterate(a, b, x, options_.max_iterations, report)) return true;

@@ -1,7 +1,7 @@
 #pragma once
 // Solves a sequence of sparse systems A_k x = b_k whose matrices drift slowly (one per time
-// step of a flow) with one LU factorisation kept across many of them: BiCGSTAB preconditioned
-// by the stale factors, started from the caller's guess. While A_k is close to the factored
+// step of a flow) with one LU factorisation kept across many of them: a Krylov method preconditioned
+// by the stale factors (GMRES, one triangular solve per iteration), started from the caller's guess. While A_k is close to the factored
 // matrix, the preconditioned operator is close to the identity and a step costs one or two
 // iterations (a few matrix-vector products and triangular solves) instead of a factorisation.
 //
@@ -15,39 +15,21 @@
 // `tolerance` either way: only the cost depends on how stale the factors are.
 
 #include <Eigen/Core>
-#include <Eigen/IterativeLinearSolvers>
 
+#include "engine/solvers/gmres.h"
 #include "engine/solvers/umfpack_lu.h"
 
 namespace subflow {
 
 struct StaleLuOptions {
   double tolerance = 1e-10;  // ‖b − A x‖ ≤ tolerance ‖b‖
-  int max_iterations = 40;   // BiCGSTAB iterations with stale factors before factoring afresh
+  int max_iterations = 40;   // GMRES iterations with stale factors before factoring afresh
 };
 
 struct StaleLuReport {
-  int iterations = 0;       // preconditioned BiCGSTAB iterations (two triangular solves each)
+  int iterations = 0;       // preconditioned GMRES iterations (one triangular solve each)
   bool factorized = false;  // a fresh factorisation was made in this solve
   double residual = 0;      // ‖b − A x‖ / ‖b‖ on return
-};
-
-/// The kept factors as an Eigen preconditioner (compute() does nothing: they are stale by design).
-class StaleLuPreconditioner {
- public:
-  void set(const UmfpackLu* lu) { lu_ = lu; }
-  template <class M> StaleLuPreconditioner& analyzePattern(const M&) { return *this; }
-  template <class M> StaleLuPreconditioner& factorize(const M&) { return *this; }
-  template <class M> StaleLuPreconditioner& compute(const M&) { return *this; }
-  Eigen::ComputationInfo info() const { return Eigen::Success; }
-  template <class Rhs> Eigen::VectorXd solve(const Eigen::MatrixBase<Rhs>& b) const {
-    Eigen::VectorXd x;
-    lu_->solve(b.eval(), x);
-    return x;
-  }
-
- private:
-  const UmfpackLu* lu_ = nullptr;
 };
 
 class StaleLuSolver {
@@ -66,7 +48,7 @@ class StaleLuSolver {
  private:
   static constexpr int kProbeIterations = 2;
   static constexpr double kAcceptAfterFactoring = 1e-6;
-  /// One preconditioned BiCGSTAB run from x; true if it reached the tolerance.
+  /// One preconditioned GMRES run from x; true if it reached the tolerance.
   bool iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, StaleLuReport& report);
   /// Fresh factors of a and the direct solution, polished if rounding left it above the
   /// tolerance; true if it is acceptable.
@@ -79,7 +61,7 @@ class StaleLuSolver {
   int factorizations_ = 0;
   double factor_seconds_ = 0;  // the last factorisation took this long
   double extra_seconds_ = 0;   // iterations beyond the first per solve since then took this long
-  Eigen::BiCGSTAB<Matrix, StaleLuPreconditioner> krylov_;
+  Gmres krylov_;
   Eigen::VectorXd residual_, direct_;
 };
 

@@ -113,11 +113,15 @@ void UmfpackLu::factorize(const Matrix& a) {
 }
 
 void UmfpackLu::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
-  if (!numeric_) throw NumericalError("sparse LU solve before factorisation");
   x.resize(b.size());
+  solve(b.data(), x.data());
+}
+
+void UmfpackLu::solve(const double* b, double* x) const {
+  if (!numeric_) throw NumericalError("sparse LU solve before factorisation");
   // The factored matrix is Aᵀ: solving (Aᵀ)ᵀ x = b is UMFPACK's transposed system.
   // Without refinement UMFPACK does not read the matrix: the caller may have reassembled it.
-  const int status = umfpack_dl_solve(UMFPACK_At, nullptr, nullptr, nullptr, x.data(), b.data(), numeric_, control_, nullptr);
+  const int status = umfpack_dl_solve(UMFPACK_At, nullptr, nullptr, nullptr, x, b, numeric_, control_, nullptr);
   if (status != UMFPACK_OK) throw NumericalError("sparse LU solve failed: " + status_text(status));
 }
 

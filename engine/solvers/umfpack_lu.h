@@ -37,6 +37,8 @@ class UmfpackLu {
 
   /// x = A⁻¹ b with the last factorisation (no iterative refinement: StaleLuSolver refines).
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
+  /// The same on raw arrays of the system's size (x and b must not overlap).
+  void solve(const double* b, double* x) const;
 
   /// Default factor limit: 8 GB of estimate, so that the two workers of a 24 GB machine fit
   /// even at the limit. (The seed's Fig. 7 Willmore system, 255k unknowns, is estimated at 28 GB.)
