@@ -1,5 +1,6 @@
 #include "engine/flow/willmore_flow.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -110,11 +111,19 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
 }
 
 WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern)
-    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks) {}
+    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks) {
+  block_vertex_.assign(pattern.num_blocks, -1);
+  for (int v = 0; v < static_cast<int>(pattern.x_block.size()); ++v) {
+    if (pattern.x_block[v] >= 0) block_vertex_[pattern.x_block[v]] = v;
+    if (pattern.y_block_interior[v] >= 0) block_vertex_[pattern.y_block_interior[v]] = v;
+  }
+  for (std::size_t i = 0; i < pattern.sides.size(); ++i) block_vertex_[pattern.side_block[i]] = pattern.sides[i].vertex;
+}
 
 void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
   std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
   rhs_.setZero();
+  normal_.assign(table_.num_control, Eigen::Vector3d::Zero());
   const WillmorePattern& p = pattern_;
   double* values = A_.valuePtr();
   const int* outer = A_.outerIndexPtr();
@@ -126,8 +135,11 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
     const int* s = table_.element_support(e);
     const int* y_of = p.y_of_support.data() + table_.support_first[e];
     element_.reset(n);
-    for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q)
-      element_.add_knot(geometry[q], table_.basis(q, e, kValue), table_.basis(q, e, kDs), table_.basis(q, e, kDt));
+    for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
+      const double* phi = table_.basis(q, e, kValue);
+      element_.add_knot(geometry[q], phi, table_.basis(q, e, kDs), table_.basis(q, e, kDt));
+      for (int a = 0; a < n; ++a) normal_[s[a]] += (phi[a] * geometry[q].dA) * geometry[q].n;
+    }
     const int* k = p.scatter.data() + p.scatter_first[e];
     for (int a = 0; a < n; ++a) {
       const int xa = p.x_block[s[a]], ya = y_of[a];
@@ -191,6 +203,18 @@ SolveReport WillmoreStepper::solve(Points& X) {
   } else {
     previous_ = solution_;
   }
+  // The stale factors precondition through the rotations that take each vertex's normal at
+  // the last factorisation to its normal now: most of what changes in the system while the
+  // surface bends is its normal directions turning (n nᵀ in B and C, ∇n in D).
+  for (Eigen::Vector3d& n : normal_) n.normalize();
+  if (factored_normal_.size() == normal_.size()) {
+    rotation_.resize(pattern_.num_blocks);
+    for (int B = 0; B < pattern_.num_blocks; ++B) {
+      const int v = block_vertex_[B];
+      rotation_[B] = Eigen::Quaterniond::FromTwoVectors(factored_normal_[v], normal_[v]).toRotationMatrix();
+    }
+    solver_.set_rotation(rotation_);
+  }
   StaleLuReport lu;
   try {
     lu = solver_.solve(A_, rhs_, solution_);
@@ -205,6 +229,7 @@ SolveReport WillmoreStepper::solve(Points& X) {
     add_diagonal_shift();
     lu = solver_.solve(A_, rhs_, solution_);
   }
+  if (lu.factorized) factored_normal_ = normal_;
   report.iterations = lu.iterations;
   report.residual = lu.residual;
   if (!solution_.allFinite()) throw NumericalError("the Willmore step produced non-finite values");

@@ -21,8 +21,10 @@
 // A = the interior vertices plus the curve vertices (per piece) with a prescribed co-normal; on curve sides
 // without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero co-normal).
 // Solved by UMFPACK's sparse LU, the factors kept across steps and refined against each new
-// matrix (StaleLuSolver): the system drifts slowly with the geometry, so most steps cost a few
-// triangular solves. (The seed uses GMRES; incomplete-LU preconditioned BiCGSTAB and GMRES
+// matrix (StaleLuSolver, GMRES): the system drifts slowly with the geometry, so most steps cost
+// a few triangular solves. The kept factors are applied through per-vertex rotations from the
+// normals they were made with to the current ones, which keeps them useful while the surface
+// bends (on the Fig. 6 benchmark: 2 factorisations in 20 steps instead of 7). (The seed uses GMRES; incomplete-LU preconditioned BiCGSTAB and GMRES
 // stalled or needed 50–100 iterations on this indefinite system beyond small meshes.)
 
 #include <Eigen/SparseCore>
@@ -87,6 +89,11 @@ class WillmoreStepper {
   Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
   StaleLuSolver solver_;
   WillmoreElementMatrices element_;
+  std::vector<int> block_vertex_;  // the control vertex of each block of unknowns
+  // Per control vertex: Σ φ_v n dA over the knots (the limit normal near v), now and at the
+  // last factorisation; per block the rotation between them (see solve()).
+  std::vector<Eigen::Vector3d> normal_, factored_normal_;
+  std::vector<Eigen::Matrix3d> rotation_;
 };
 
 }  // namespace subflow

@@ -23,7 +23,20 @@ bool StaleLuSolver::iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::Ve
     out.noalias() = a * v;
   };
   const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
-                                              Eigen::Ref<Eigen::VectorXd> out) { lu_.solve(v.data(), out.data()); };
+                                              Eigen::Ref<Eigen::VectorXd> out) {
+    if (rotation_.empty()) {
+      lu_.solve(v.data(), out.data());
+      return;
+    }
+    rotated_.resize(v.size());
+    for (std::size_t k = 0; k < rotation_.size(); ++k)
+      rotated_.segment<3>(3 * k) = rotation_[k].transpose() * v.segment<3>(3 * k);
+    lu_.solve(rotated_.data(), out.data());
+    for (std::size_t k = 0; k < rotation_.size(); ++k) {
+      const Eigen::Vector3d z = out.segment<3>(3 * k);
+      out.segment<3>(3 * k) = rotation_[k] * z;
+    }
+  };
   const Gmres::Result r = krylov_.solve(apply, precondition, b, x, options_.tolerance, max_iterations);
   report.iterations += r.iterations;
   report.residual = r.residual;
@@ -39,6 +52,7 @@ double StaleLuSolver::relative_residual(const Matrix& a, const Eigen::VectorXd& 
 bool StaleLuSolver::factor_and_solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, StaleLuReport& report) {
   const auto start = Clock::now();
   lu_.factorize(a);
+  rotation_.clear();
   factor_seconds_ = seconds_since(start);
   extra_seconds_ = 0;
   ++factorizations_;

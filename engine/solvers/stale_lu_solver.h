@@ -15,6 +15,7 @@
 // `tolerance` either way: only the cost depends on how stale the factors are.
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "engine/solvers/gmres.h"
 #include "engine/solvers/umfpack_lu.h"
@@ -43,6 +44,11 @@ class StaleLuSolver {
   StaleLuReport solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
 
   int factorizations() const { return factorizations_; }
+
+  /// Per 3-block rotations Q (one 3x3 per block of three unknowns, or empty): the stale factors
+  /// precondition as Q LU⁻¹ Qᵀ, for systems whose blocks have turned by Q since they were
+  /// factored. Cleared by every factorisation (report.factorized tells the caller).
+  void set_rotation(const std::vector<Eigen::Matrix3d>& rotation) { rotation_.assign(rotation.begin(), rotation.end()); }
   std::size_t factor_nonzeros() const { return lu_.factor_nonzeros(); }
 
  private:
@@ -62,6 +68,8 @@ class StaleLuSolver {
   double factor_seconds_ = 0;  // the last factorisation took this long
   double extra_seconds_ = 0;   // iterations beyond the first per solve since then took this long
   Gmres krylov_;
+  std::vector<Eigen::Matrix3d> rotation_;
+  Eigen::VectorXd rotated_;
   Eigen::VectorXd residual_, direct_;
 };
 

@@ -3,12 +3,15 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <iostream>
 #include <numbers>
 
 #include "engine/core/errors.h"
 #include "engine/flow/flow_run.h"
+#include "engine/fem/knot_geometry.h"
+#include "engine/flow/pieces.h"
 #include "engine/mesh/build_topology.h"
 #include "engine/subdivision/tessellation.h"
 #include "tests/corpus/corpus.h"
@@ -181,6 +184,52 @@ TEST(WillmoreFlow, CubeWithADependentBasisStillFlows) {
   ASSERT_EQ(r.stop, StopReason::MaxSteps) << r.message;
   EXPECT_NEAR(r.history[30].willmore_energy, r.history.front().willmore_energy, 1e-6);  // [31]: level k+1
   EXPECT_LT(r.X.cwiseAbs().maxCoeff(), 10.0);  // no drift along the dependent combination
+}
+
+/// A bent quad sheet (its limit a cylinder patch over z = 0.3 sin 2x, all normals in the
+/// xz-plane) turned by 40° about the y-axis: every normal turns by that rotation, the minimal
+/// one between old and new normal, so the stepper's rotated stale factors are exact for the
+/// turned system (M and L are invariant, n nᵀ and ∇n turn with it). The step needs no new
+/// factorisation and one GMRES iteration. (Triangles would make the limit vary along y, the
+/// normals gain small y-components and the minimal rotations differ from the rigid one by
+/// ~1e-4: enough, at this stiffness, to cost a few iterations.)
+TEST(WillmoreFlow, KeptFactorsFollowTheSurfaceTurning) {
+  ControlMesh m;
+  const int nx = 12, ny = 8;
+  m.positions.resize((nx + 1) * (ny + 1), 3);
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const double x = 1.5 * i / nx, y = static_cast<double>(j) / ny;
+      m.positions.row(j * (nx + 1) + i) << x, y, 0.3 * std::sin(2 * x);
+    }
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 2, d = a + nx + 1;
+      m.faces.push_back(Face::quad(a, b, c, d));
+    }
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, surface_pieces(t), {});
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(40 * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Points turned = m.positions * R.transpose();
+  const double tau = 1e-3;
+  std::vector<KnotGeometry> geometry;
+  auto step = [&](WillmoreStepper& stepper, const Points& start) {
+    Points X = start;
+    evaluate_knot_geometry(ft.basis, X, geometry);
+    stepper.assemble(geometry, X, tau);
+    return std::pair{stepper.solve(X), X};
+  };
+  WillmoreStepper stepper(ft.basis, pattern), fresh(ft.basis, pattern);
+  const auto [first, moved] = step(stepper, m.positions);
+  const auto [report, moved_turned] = step(stepper, turned);
+  EXPECT_EQ(stepper.factorizations(), 1);
+  EXPECT_LE(report.iterations, 1) << report.residual;
+  // The same step as from scratch, turned (the flow is rotation invariant).
+  const auto [direct, reference] = step(fresh, turned);
+  EXPECT_LT((moved_turned - reference).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((moved_turned - moved * R.transpose()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT((moved - m.positions).cwiseAbs().maxCoeff(), 1e-4);  // the step does move the sheet
 }
 
 /// A regular quad torus (every vertex valence 4, so no extraordinary points) whose Catmull–Clark

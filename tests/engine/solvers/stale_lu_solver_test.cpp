@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <Eigen/SparseLU>
 #include <random>
 #include <string>
@@ -100,6 +101,48 @@ TEST(StaleLuSolver, AMatrixFarFromTheFactorsIsFactoredAfresh) {
   EXPECT_TRUE(report.factorized);
   EXPECT_EQ(solver.factorizations(), 2);
   EXPECT_LT((far * x - b).norm() / b.norm(), 1e-10);
+}
+
+/// Per 3-block rotations about random axes by up to `angle` radians.
+std::vector<Eigen::Matrix3d> random_rotations(int blocks, double angle, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Matrix3d> q(blocks);
+  for (auto& r : q)
+    r = Eigen::AngleAxisd(angle * std::abs(u(rng)), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+  return q;
+}
+
+Matrix block_diagonal(const std::vector<Eigen::Matrix3d>& q) {
+  std::vector<Eigen::Triplet<double>> entries;
+  for (int k = 0; k < static_cast<int>(q.size()); ++k)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) entries.emplace_back(3 * k + r, 3 * k + c, q[k](r, c));
+  Matrix m(3 * static_cast<int>(q.size()), 3 * static_cast<int>(q.size()));
+  m.setFromTriplets(entries.begin(), entries.end());
+  return m;
+}
+
+TEST(StaleLuSolver, RotatedFactorsSolveTheRotatedSystemInOneIteration) {
+  // Q A Qᵀ has the inverse Q A⁻¹ Qᵀ: the factors of A, applied through Q, are exact for it.
+  const int blocks = 100;
+  const Matrix a = random_matrix(3 * blocks, 6);
+  const std::vector<Eigen::Matrix3d> q = random_rotations(blocks, 0.8, 7);
+  const Matrix Q = block_diagonal(q);
+  const Matrix rotated = Matrix(Q * a * Matrix(Q.transpose()));
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(3 * blocks, -1, 1);
+  StaleLuSolver with, without;
+  Eigen::VectorXd x, y;
+  with.solve(a, b, x);
+  without.solve(a, b, y);
+  with.set_rotation(q);
+  const StaleLuReport turned = with.solve(rotated, b, x);
+  EXPECT_FALSE(turned.factorized);
+  EXPECT_EQ(turned.iterations, 1);
+  EXPECT_LT((rotated * x - b).norm() / b.norm(), 1e-10);
+  EXPECT_LT((x - reference_solve(rotated, b)).norm() / x.norm(), 1e-9);
+  const StaleLuReport plain = without.solve(rotated, b, y);  // the same factors without Q
+  EXPECT_TRUE(plain.factorized || plain.iterations > 3) << plain.iterations;
 }
 
 }  // namespace
