@@ -208,7 +208,10 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
     }
   }
 
-  // Final figures one quadrature level finer (ENGINE.md §8).
+  // Final figures one quadrature level finer (ENGINE.md §8). Not for a cancelled run: nobody
+  // gets its result, and the finer basis table can take seconds to build, which a cancel would
+  // otherwise wait for.
+  if (result.stop == StopReason::Cancelled) return result;
   try {
     const BasisTable finer = build_basis_table(t, k + 1);
     std::vector<KnotGeometry> g;

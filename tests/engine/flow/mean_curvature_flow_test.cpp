@@ -101,10 +101,12 @@ TEST(MeanCurvatureFlow, ObserverSeesEveryIterationAndCancellationStopsBetweenThe
   };
   const FlowResult r = run_flow(t, m.positions, mcf(0.1, 100, 0.0), context);
   EXPECT_EQ(r.stop, StopReason::Cancelled);
-  // Rows 0..3, then the final re-evaluation at level k + 1 (it repeats step 3).
-  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2, 3, 3}));
-  EXPECT_EQ(r.history.back().quadrature_level, 2);
-  for (std::size_t i = 1; i + 1 < r.history.size(); ++i) {
+  // Rows 0..3 and no final re-evaluation at level k + 1: a cancelled run has no result, and
+  // building the finer basis table would delay the cancel.
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(r.history.back().quadrature_level, 1);
+  EXPECT_EQ(r.final_metrics.quadrature_level, 0);  // never evaluated
+  for (std::size_t i = 1; i < r.history.size(); ++i) {
     EXPECT_EQ(r.history[i].solver_iterations > 0, true);
     EXPECT_LT(r.history[i].solver_residual, 1e-8);
   }
