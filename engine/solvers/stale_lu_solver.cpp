@@ -24,7 +24,7 @@ bool StaleLuSolver::iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::Ve
   };
   const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
                                               Eigen::Ref<Eigen::VectorXd> out) {
-    if (rotation_.empty()) {
+    if (3 * static_cast<Eigen::Index>(rotation_.size()) != v.size()) {  // none (or not for this system)
       lu_.solve(v.data(), out.data());
       return;
     }
