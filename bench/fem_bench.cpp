@@ -114,7 +114,7 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size) {
   StepTimes first;
   try {
     timed_step(w.flow.basis, w.stepper, X, geometry, tau, first);
-  } catch (const NumericalError& e) {  // e.g. out of memory (Fig. 7 needs more than 20 GB)
+  } catch (const std::exception& e) {  // Fig. 7: its factors are estimated above the solver's limit
     state.SkipWithError(e.what());
     return;
   }
@@ -141,7 +141,7 @@ void BM_WillmoreFactorize(benchmark::State& state, bench::SeedSize size) {
   for (auto _ : state) {
     try {
       lu.factorize(w.stepper.matrix());
-    } catch (const NumericalError& e) {
+    } catch (const std::exception& e) {
       state.SkipWithError(e.what());
       break;
     }

@@ -18,6 +18,12 @@ class InvalidInputError : public std::runtime_error {
   std::string pointer_;
 };
 
+/// A problem too large for a solver's resource limit (e.g. the memory of a direct factorisation).
+class CapacityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// A numerical failure: singular system, solver breakdown, NaN, divergence.
 class NumericalError : public std::runtime_error {
  public:

@@ -110,8 +110,8 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
   return p;
 }
 
-WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern)
-    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks) {
+WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver)
+    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks), solver_(solver) {
   block_vertex_.assign(pattern.num_blocks, -1);
   for (int v = 0; v < static_cast<int>(pattern.x_block.size()); ++v) {
     if (pattern.x_block[v] >= 0) block_vertex_[pattern.x_block[v]] = v;
@@ -218,6 +218,8 @@ SolveReport WillmoreStepper::solve(Points& X) {
   StaleLuReport lu;
   try {
     lu = solver_.solve(A_, rhs_, solution_);
+  } catch (const CapacityError& e) {
+    throw InvalidInputError("/mesh", std::string("the mesh is too large for the Willmore flow: ") + e.what());
   } catch (const NumericalError&) {
     if (shifted_) throw;
     // Some control meshes have linearly dependent limit bases (the cube: the alternating sign

@@ -63,10 +63,11 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
 
 class WillmoreStepper {
  public:
-  WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern);
+  WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver = {});
 
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
+  /// \throws InvalidInputError at /mesh if the system is too large for the direct solver.
   SolveReport solve(Points& X);
 
   /// The assembled block system (for benchmarks and tests of the solver).

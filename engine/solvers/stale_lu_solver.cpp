@@ -15,7 +15,7 @@ double seconds_since(Clock::time_point start) { return std::chrono::duration<dou
 
 }  // namespace
 
-StaleLuSolver::StaleLuSolver(StaleLuOptions options) : options_(options) {}
+StaleLuSolver::StaleLuSolver(StaleLuOptions options) : options_(options), lu_(options.max_factor_bytes) {}
 
 bool StaleLuSolver::iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations,
                             StaleLuReport& report) {

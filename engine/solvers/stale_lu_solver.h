@@ -25,6 +25,7 @@ namespace subflow {
 struct StaleLuOptions {
   double tolerance = 1e-10;  // ‖b − A x‖ ≤ tolerance ‖b‖
   int max_iterations = 40;   // GMRES iterations with stale factors before factoring afresh
+  double max_factor_bytes = UmfpackLu::kMaxFactorBytes;  // see UmfpackLu
 };
 
 struct StaleLuReport {

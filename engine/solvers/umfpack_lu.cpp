@@ -85,7 +85,7 @@ void UmfpackLu::analyze(const Matrix& a) {
                   "the system (%ld unknowns) is too large for the direct solver: its LU factors are estimated at "
                   "%.3g GB, above the limit of %.3g GB",
                   static_cast<long>(n), estimate / 1e9, max_factor_bytes_ / 1e9);
-    throw NumericalError(text);
+    throw CapacityError(text);
   }
 }
 

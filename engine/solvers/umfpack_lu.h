@@ -21,8 +21,9 @@ class UmfpackLu {
   using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
   /// `max_factor_bytes`: patterns whose LU factors UMFPACK's analysis estimates above this are
-  /// refused (an upper bound, 2–10× the actual size on the Willmore systems). A job must fail
-  /// with a reason rather than drive the process that runs it out of memory.
+  /// refused with a CapacityError (the estimate is an upper bound, 2–10× the actual size on the
+  /// Willmore systems). A job must fail with a reason rather than drive the process that runs
+  /// it out of memory.
   explicit UmfpackLu(double max_factor_bytes = kMaxFactorBytes);
   ~UmfpackLu();
   UmfpackLu(const UmfpackLu&) = delete;

@@ -232,6 +232,30 @@ TEST(WillmoreFlow, KeptFactorsFollowTheSurfaceTurning) {
   EXPECT_GT((moved - m.positions).cwiseAbs().maxCoeff(), 1e-4);  // the step does move the sheet
 }
 
+/// A system whose LU factors would exceed the direct solver's memory limit fails the step as
+/// invalid input at /mesh (a job error naming the cause), not as a numerical divergence.
+TEST(WillmoreFlow, AMeshTooLargeForTheDirectSolverIsAnInputError) {
+  const ControlMesh m = corpus::polar_disk(12, 3, 1.0);
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, surface_pieces(t), {});
+  StaleLuOptions tiny;
+  tiny.max_factor_bytes = 1000;  // far below these factors
+  WillmoreStepper stepper(ft.basis, pattern, tiny);
+  std::vector<KnotGeometry> geometry;
+  Points X = m.positions;
+  X.col(2) = 0.1 * X.col(0).cwiseProduct(X.col(1));  // not planar
+  evaluate_knot_geometry(ft.basis, X, geometry);
+  stepper.assemble(geometry, X, 1e-3);
+  try {
+    stepper.solve(X);
+    FAIL() << "the step was solved";
+  } catch (const InvalidInputError& e) {
+    EXPECT_EQ(e.pointer(), "/mesh");
+    EXPECT_NE(std::string(e.what()).find("too large"), std::string::npos) << e.what();
+  }
+}
+
 /// A regular quad torus (every vertex valence 4, so no extraordinary points) whose Catmull–Clark
 /// limit points lie on the torus of radii R, r: control points fitted through the regular limit
 /// stencil (4/9 centre, 1/9 edge, 1/36 diagonal neighbours) by Richardson iteration.

@@ -69,7 +69,7 @@ TEST(UmfpackLu, FactorsEstimatedAboveTheLimitAreRefusedWithTheirSize) {
   try {
     limited.factorize(a);
     FAIL() << "a system above the factor limit was factored";
-  } catch (const NumericalError& e) {
+  } catch (const CapacityError& e) {
     EXPECT_NE(std::string(e.what()).find("too large for the direct solver"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("400 unknowns"), std::string::npos) << e.what();
   }
