@@ -18,14 +18,19 @@
 // adds D_ij = ∫ φ_i ⟨∇n, ∇φ_j⟩ nᵀ dA to the coupling, which cancels it: the velocity is
 // normal and the Clifford torus's discrete velocity falls as O(h⁴) (tests).
 //
-// A = the interior vertices plus the curve vertices (per piece) with a prescribed co-normal; on curve sides
-// without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero co-normal).
+// A = the interior vertices plus the curve vertices (per piece) with a prescribed co-normal; on
+// curve sides without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero
+// co-normal). The element matrices are computed in willmore_element.h.
+//
 // Solved by UMFPACK's sparse LU, the factors kept across steps and refined against each new
 // matrix (StaleLuSolver, GMRES): the system drifts slowly with the geometry, so most steps cost
 // a few triangular solves. The kept factors are applied through per-vertex rotations from the
 // normals they were made with to the current ones, which keeps them useful while the surface
-// bends (on the Fig. 6 benchmark: 2 factorisations in 20 steps instead of 7). (The seed uses GMRES; incomplete-LU preconditioned BiCGSTAB and GMRES
-// stalled or needed 50–100 iterations on this indefinite system beyond small meshes.)
+// bends (on the Fig. 6 benchmark: 2 factorisations in 20 steps instead of 7). (The seed uses
+// plain GMRES; incomplete-LU preconditioned BiCGSTAB and GMRES stalled or needed 50–100
+// iterations on this indefinite system beyond small meshes. Treating D explicitly, with 𝐇 of
+// the last step, saves a third of the assembly but is unstable: tangential control-point
+// motion feeds back into the discrete H at a rate of order τ/h⁴.)
 
 #include <Eigen/SparseCore>
 #include <vector>
@@ -73,7 +78,7 @@ class WillmoreStepper {
   /// The assembled block system (for benchmarks and tests of the solver).
   const Eigen::SparseMatrix<double, Eigen::RowMajor>& matrix() const { return A_; }
   const Eigen::VectorXd& rhs() const { return rhs_; }
-  /// Fresh LU factorisations so far (the others steps refined stale factors).
+  /// Fresh LU factorisations so far (the other steps refined stale factors).
   int factorizations() const { return solver_.factorizations(); }
 
  private:
