@@ -1,8 +1,9 @@
 // Finite-element set-up and per-step costs at the seed's Table 5 sizes (k = 1).
 // Table 5 (seed): Fig. 8 basis 3.01 s, assembly 1.12 s/step, solve 0.008 s/step;
 //                 Fig. 9 basis 1.38 s, assembly 0.34 s/step, solve 0.0013 s/step;
-//                 Fig. 1 (Willmore) assembly 0.76 s/step, solve 0.0117 s/step;
-//                 Fig. 7 (Willmore) assembly 11.88 s/step, solve 0.183 s/step.
+//                 Fig. 1 (Willmore) basis 3.02 s, assembly 0.76 s/step, solve 0.0117 s/step;
+//                 Fig. 6 (Willmore) basis 4.87 s, assembly 0.87 s/step, solve 0.0138 s/step;
+//                 Fig. 7 (Willmore) basis 26.1 s, assembly 11.88 s/step, solve 0.183 s/step.
 #include <benchmark/benchmark.h>
 
 #include "bench/seed_meshes.h"
@@ -38,6 +39,9 @@ void BM_BasisTable(benchmark::State& state, bench::SeedSize size) {
 }
 BENCHMARK_CAPTURE(BM_BasisTable, fig8, bench::kFig8)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BasisTable, fig9, bench::kFig9)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BasisTable, fig1, bench::kFig1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BasisTable, fig6, bench::kFig6)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BasisTable, fig7, bench::kFig7)->Unit(benchmark::kMillisecond);
 
 /// Seconds spent in each part of the timed steps of a flow.
 struct StepTimes {
