@@ -2,12 +2,12 @@
 
 #include <array>
 #include <cctype>
-#include <fstream>
 #include <iterator>
-#include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <utility>
+
+#include "engine/io/read_file.h"
 
 namespace subflow {
 namespace {
@@ -27,14 +27,6 @@ bool inside(const fs::path& root, const fs::path& path) {
   for (; r != root.end(); ++r, ++p)
     if (p == path.end() || *r != *p) return false;
   return p != path.end();
-}
-
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path.string());
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  return std::move(bytes).str();
 }
 
 }  // namespace

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include <unistd.h>
@@ -17,6 +16,7 @@
 #include "engine/flow/flow_run.h"
 #include "engine/flow/metrics_csv.h"
 #include "engine/io/gltf.h"
+#include "engine/io/read_file.h"
 #include "engine/mesh/build_topology.h"
 #include "engine/subdivision/tessellation.h"
 
@@ -92,14 +92,6 @@ std::optional<RunArguments> parse_arguments(std::span<const std::string_view> ar
     return std::nullopt;
   }
   return a;
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 /// A file name from the job's name: letters, digits, '-', '_' and '.' kept, others as '-'.

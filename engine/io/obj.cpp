@@ -2,12 +2,11 @@
 
 #include <array>
 #include <charconv>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <vector>
 
 #include "engine/core/errors.h"
+#include "engine/io/read_file.h"
 
 namespace subflow {
 namespace {
@@ -179,14 +178,7 @@ ControlMesh read_obj(std::string_view text, const std::string& pointer) {
   return mesh;
 }
 
-ControlMesh read_obj_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open OBJ file '" + path + "'");
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  if (in.bad()) throw std::runtime_error("cannot read OBJ file '" + path + "'");
-  return read_obj(buf.str());
-}
+ControlMesh read_obj_file(const std::string& path) { return read_obj(read_file(path)); }
 
 std::string write_obj(const Tessellation& tess) {
   const int nv = tess.num_vertices();

@@ -2,23 +2,16 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
 #include <thread>
 
 #include "api/job_runner.h"
+#include "engine/io/read_file.h"
 
 namespace subflow {
 namespace {
 
 using namespace std::chrono_literals;
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 Job small_job(const std::string& name = "quad") {
   return parse_job_text(R"({"name":")" + name + R"(","mesh":{"vertices":[[0,0,0],[1,0,0],[1,1,0],[0,1,0]],"faces":[[0,1,2,3]]}})");
@@ -225,7 +218,7 @@ TEST(JobRegistry, MetricsEventHasTheKeysOfApiMd) {
 TEST(JobRegistry, CatenoidRunReportsEveryIterationAndTheHistogram) {
   JobRegistry registry;
   BasisCache cache(256u << 20);
-  const auto id = registry.submit(parse_job_text(read_text(SUBFLOW_SOURCE_DIR "/examples/catenoid.json")));
+  const auto id = registry.submit(parse_job_text(read_file(SUBFLOW_SOURCE_DIR "/examples/catenoid.json")));
   run_job(registry, *registry.take_next(), cache, {});
   const auto status = *registry.status(*id);
   EXPECT_EQ(status.at("state"), "succeeded");
@@ -242,7 +235,7 @@ TEST(JobRegistry, CatenoidRunReportsEveryIterationAndTheHistogram) {
 TEST(JobRunner, TimeLimitAndWillmoreCheck) {
   JobRegistry registry;
   BasisCache cache(256u << 20);
-  Job slow = parse_job_text(read_text(SUBFLOW_SOURCE_DIR "/examples/catenoid.json"));
+  Job slow = parse_job_text(read_file(SUBFLOW_SOURCE_DIR "/examples/catenoid.json"));
   slow.flow.max_steps = 1000000;
   slow.flow.stop = StopRule::Displacement;
   slow.flow.tolerance = 1e-300;

@@ -9,25 +9,16 @@
 
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "api/job.h"
 #include "api/problem.h"
+#include "engine/io/read_file.h"
 
 namespace {
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 nlohmann::json verdict_of(const std::string& text) {
   try {
@@ -51,7 +42,7 @@ int main(int argc, char** argv) {
   }
   try {
     for (int i = 1; i < argc; ++i) {
-      nlohmann::json line = verdict_of(read_file(argv[i]));
+      nlohmann::json line = verdict_of(subflow::read_file(argv[i]));
       line["case"] = std::filesystem::path(argv[i]).filename().string();
       // Replacement instead of an exception for any invalid UTF-8 echoed in a detail.
       std::cout << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';

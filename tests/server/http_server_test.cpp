@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "api/job_registry.h"
+#include "engine/io/read_file.h"
 #include "server/embedded_documents.h"
 #include "server/logging.h"
 
@@ -31,15 +32,9 @@ using tcp = asio::ip::tcp;
 using nlohmann::json;
 using namespace std::chrono_literals;
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 const std::string& catenoid() {
-  static const std::string text = read_text(SUBFLOW_SOURCE_DIR "/examples/catenoid.json");
+  static const std::string text = read_file(SUBFLOW_SOURCE_DIR "/examples/catenoid.json");
   return text;
 }
 
@@ -253,7 +248,7 @@ TEST_F(ServerTest, SubmitRunsToSuccessWithResultsInEveryFormat) {
   const std::string cmd = "node '" SUBFLOW_SOURCE_DIR "/scripts/validate-gltf.mjs' '" + dir + "/catenoid.glb' '" + dir +
                           "/catenoid.gltf' > '" + dir + "/validator.txt' 2>&1";
   const int rc = std::system(cmd.c_str());
-  EXPECT_EQ(WEXITSTATUS(rc), 0) << read_text(dir + "/validator.txt");
+  EXPECT_EQ(WEXITSTATUS(rc), 0) << (std::filesystem::exists(dir + "/validator.txt") ? read_file(dir + "/validator.txt") : "");
 
   const json history = get("/v1/jobs/" + id + "/metrics").json_body();
   EXPECT_EQ(history.size(), static_cast<std::size_t>(done.at("progress").at("step").get<int>() + 2));
