@@ -31,6 +31,7 @@ Gmres::Result Gmres::solve(const Operator& apply, const Operator& precondition, 
     residual_ = b - residual_;
     const double beta = residual_.norm();
     result.residual = beta / b_norm;
+    if (result.iterations == 0) result.initial_residual = result.residual;
     if (!std::isfinite(beta)) return result;
     if (beta <= target) {
       result.converged = true;

@@ -17,8 +17,9 @@ class Gmres {
   using Operator = std::function<void(const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out)>;
 
   struct Result {
-    int iterations = 0;     // preconditioner applications
-    double residual = 0;    // ‖b − A x‖ / ‖b‖, computed afresh at the end
+    int iterations = 0;           // preconditioner applications
+    double initial_residual = 0;  // ‖b − A x‖ / ‖b‖ at the starting guess
+    double residual = 0;          // ‖b − A x‖ / ‖b‖, computed afresh at the end
     bool converged = false;
   };
 

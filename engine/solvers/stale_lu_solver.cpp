@@ -18,7 +18,7 @@ double seconds_since(Clock::time_point start) { return std::chrono::duration<dou
 StaleLuSolver::StaleLuSolver(StaleLuOptions options) : options_(options), lu_(options.max_factor_bytes) {}
 
 bool StaleLuSolver::iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations,
-                            StaleLuReport& report) {
+                            StaleLuReport& report, double* initial) {
   const Gmres::Operator apply = [&a](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
     out.noalias() = a * v;
   };
@@ -40,6 +40,7 @@ bool StaleLuSolver::iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::Ve
   const Gmres::Result r = krylov_.solve(apply, precondition, b, x, options_.tolerance, max_iterations);
   report.iterations += r.iterations;
   report.residual = r.residual;
+  if (initial) *initial = r.initial_residual;
   return r.converged && x.allFinite();
 }
 
@@ -87,8 +88,8 @@ StaleLuReport StaleLuSolver::solve(const Matrix& a, const Eigen::VectorXd& b, Ei
     // Probe the stale factors with a couple of iterations and go on only if, at the rate they
     // show, the rest of the budget reaches the tolerance in less time than a factorisation.
     const auto start = Clock::now();
-    const double initial = relative_residual(a, b, x);
-    converged = initial <= options_.tolerance || iterate(a, b, x, kProbeIterations, report);
+    double initial = 0;  // GMRES computes the starting residual anyway
+    converged = iterate(a, b, x, kProbeIterations, report, &initial);
     if (!converged && report.residual < initial && report.iterations > 0) {
       const double rate = std::pow(report.residual / initial, 1.0 / report.iterations);
       const double needed = std::log(options_.tolerance / report.residual) / std::log(rate);

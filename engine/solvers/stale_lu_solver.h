@@ -55,8 +55,10 @@ class StaleLuSolver {
  private:
   static constexpr int kProbeIterations = 2;
   static constexpr double kAcceptAfterFactoring = 1e-6;
-  /// One preconditioned GMRES run from x; true if it reached the tolerance.
-  bool iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, StaleLuReport& report);
+  /// One preconditioned GMRES run from x; true if it reached the tolerance. `initial`, if
+  /// given, receives the relative residual of the starting x.
+  bool iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, StaleLuReport& report,
+               double* initial = nullptr);
   /// Fresh factors of a and the direct solution, polished if rounding left it above the
   /// tolerance; true if it is acceptable.
   bool factor_and_solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, StaleLuReport& report);

@@ -67,9 +67,11 @@ TEST(Gmres, AnExactPreconditionerNeedsOneIterationAndAGoodGuessNone) {
   Gmres::Result r = gmres.solve(product(a), exact, b, x, 1e-12, 50);
   ASSERT_TRUE(r.converged);
   EXPECT_EQ(r.iterations, 1);
+  EXPECT_DOUBLE_EQ(r.initial_residual, 1.0);  // from x = 0
   r = gmres.solve(product(a), exact, b, x, 1e-12, 50);  // started from the answer
   EXPECT_TRUE(r.converged);
   EXPECT_EQ(r.iterations, 0);
+  EXPECT_EQ(r.initial_residual, r.residual);
 }
 
 TEST(Gmres, StopsAtTheIterationBudgetWithoutClaimingConvergence) {
