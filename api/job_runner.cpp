@@ -23,6 +23,7 @@ void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, 
     };
     context.observer = [&](const StepMetrics& m) { registry.on_metrics(ticket.id, m); };
     context.cancel = ticket.cancel.get();
+    context.threads = settings.threads;
     if (settings.time_limit) context.deadline = std::chrono::steady_clock::now() + *settings.time_limit;
     FlowResult result = run_flow(topology, job.mesh.positions, job.mesh.curves, job.flow, context);
     outcome.stop = result.stop;

@@ -14,6 +14,8 @@ namespace subflow {
 struct RunSettings {
   /// Per-job time limit (the flow stops with stop_reason time_limit); none when unset.
   std::optional<std::chrono::milliseconds> time_limit;
+  /// Threads of the flow's per-step loops (FlowContext::threads).
+  int threads = 1;
 };
 
 /// \brief Runs the ticket's job with the shared basis cache, its cancel flag and deadline.

@@ -53,10 +53,10 @@ struct StepTimes {
 /// knots, assembly, solve.
 template <class Stepper>
 void timed_step(const BasisTable& basis, Stepper& stepper, Points& X, std::vector<KnotGeometry>& geometry, double tau,
-                StepTimes& times) {
+                StepTimes& times, int threads = 1) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  evaluate_knot_geometry(basis, X, geometry);
+  evaluate_knot_geometry(basis, X, geometry, threads);
   const auto t1 = Clock::now();
   stepper.assemble(geometry, X, tau);
   const auto t2 = Clock::now();
@@ -110,21 +110,22 @@ struct WillmoreSetup {
 /// before the timing; the timed steps continue the flow and refine the kept factors,
 /// refactoring when they go stale — the per-step cost a run sees. BM_WillmoreFactorize times
 /// one fresh factorisation.
-void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size) {
+void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads) {
   WillmoreSetup w(size);
+  w.stepper.set_threads(threads);
   std::vector<KnotGeometry> geometry;
   Points X = w.mesh.positions;
   const double tau = 1e-4;
   StepTimes first;
   try {
-    timed_step(w.flow.basis, w.stepper, X, geometry, tau, first);
+    timed_step(w.flow.basis, w.stepper, X, geometry, tau, first, threads);
   } catch (const std::exception& e) {  // Fig. 7: its factors are estimated above the solver's limit
     state.SkipWithError(e.what());
     return;
   }
   const int factorizations_before = w.stepper.factorizations();
   StepTimes times;
-  for (auto _ : state) timed_step(w.flow.basis, w.stepper, X, geometry, tau, times);
+  for (auto _ : state) timed_step(w.flow.basis, w.stepper, X, geometry, tau, times, threads);
   report_step_times(state, times);
   state.counters["sweeps"] = times.solver_iterations / static_cast<double>(state.iterations());
   state.counters["refactors"] = w.stepper.factorizations() - factorizations_before;
@@ -132,9 +133,12 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size) {
   state.counters["unknowns"] = 3 * w.pattern.num_blocks;
   state.counters["nonzeros"] = static_cast<double>(w.pattern.matrix.nonZeros());
 }
-BENCHMARK_CAPTURE(BM_WillmoreStep, fig1, bench::kFig1)->Unit(benchmark::kMillisecond)->Iterations(20);
-BENCHMARK_CAPTURE(BM_WillmoreStep, fig6, bench::kFig6)->Unit(benchmark::kMillisecond)->Iterations(20);
-BENCHMARK_CAPTURE(BM_WillmoreStep, fig7, bench::kFig7)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig1, bench::kFig1, 1)->Unit(benchmark::kMillisecond)->Iterations(20);
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig6, bench::kFig6, 1)->Unit(benchmark::kMillisecond)->Iterations(20);
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig7, bench::kFig7, 1)->Unit(benchmark::kMillisecond)->Iterations(5);
+// Knot geometry and assembly on two threads (FlowContext::threads); wall time, the solve stays on one.
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig1_2threads, bench::kFig1, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig6_2threads, bench::kFig6, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
 
 void BM_WillmoreFactorize(benchmark::State& state, bench::SeedSize size) {
   WillmoreSetup w(size);

@@ -6,7 +6,8 @@ target_include_directories(subflow_engine PUBLIC ${PROJECT_SOURCE_DIR})
 find_path(UMFPACK_INCLUDE_DIR suitesparse/umfpack.h REQUIRED)
 find_library(UMFPACK_LIBRARY umfpack REQUIRED)
 target_include_directories(subflow_engine PRIVATE ${UMFPACK_INCLUDE_DIR})
-target_link_libraries(subflow_engine PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${UMFPACK_LIBRARY})
+find_package(Threads REQUIRED)  # engine/core/parallel.h
+target_link_libraries(subflow_engine PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${UMFPACK_LIBRARY} Threads::Threads)
 target_compile_definitions(subflow_engine PRIVATE SUBFLOW_VERSION="${PROJECT_VERSION}")
 # GCC's -O2 vectorises only loops of known trip count; the element kernels run over supports of
 # any size. The "cheap" cost model vectorises them without -O3's code growth.

@@ -412,6 +412,7 @@ void HttpServer::Impl::schedule_sweep() {
 void HttpServer::Impl::worker_loop(std::size_t index) {
   RunSettings settings;
   if (config.job_time_limit.count() > 0) settings.time_limit = config.job_time_limit;
+  settings.threads = static_cast<int>(config.job_threads);
   while (auto ticket = registry.take_next()) {
     const auto start = Clock::now();
     log_event(LogLevel::Info, "job started", {{"job", ticket->id}, {"worker", index}});

@@ -4,7 +4,9 @@
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <algorithm>
 #include <optional>
+#include <thread>
 #include <string>
 
 #include <unistd.h>
@@ -25,18 +27,22 @@ namespace {
 
 constexpr std::string_view kUsage =
     "usage: subflow run JOB.json [-o OUT.(glb|gltf|obj)] [--metrics OUT.csv] [--level N] [--surface limit|control]\n"
+    "                  [--threads N]\n"
     "  Reads a design job (API.md, proto-schemas/job.schema.json), runs it and writes the surface.\n"
     "  -o OUT         output file; its extension picks the format (default: the job's name and\n"
     "                 output.format, in the current folder)\n"
     "  --metrics CSV  write the metrics of every iteration as CSV (step 0 = the input surface,\n"
     "                 last row = the result re-evaluated one quadrature level finer)\n"
     "  --level N      limit tessellation depth 0..6 (default: the job's output.level)\n"
-    "  --surface S    limit (the exact limit surface) or control (the control mesh)\n";
+    "  --surface S    limit (the exact limit surface) or control (the control mesh)\n"
+    "  --threads N    threads for the knot geometry and Willmore assembly of each step\n"
+    "                 (default: the machine's cores; the linear solves use one)\n";
 
 struct RunArguments {
   std::string job_path, out_path, metrics_path;
   std::optional<int> level;
   std::optional<SurfaceKind> surface;
+  std::optional<int> threads;
 };
 
 /// Parses the arguments; on error writes a message to err and returns nullopt.
@@ -69,6 +75,16 @@ std::optional<RunArguments> parse_arguments(std::span<const std::string_view> ar
         return std::nullopt;
       }
       a.level = level;
+    } else if (arg == "--threads") {
+      const auto v = value();
+      if (!v) return std::nullopt;
+      int threads = 0;
+      const auto [p, ec] = std::from_chars(v->data(), v->data() + v->size(), threads);
+      if (ec != std::errc() || p != v->data() + v->size() || threads < 1 || threads > 256) {
+        err << "subflow run: --threads takes a whole number from 1 to 256, not '" << *v << "'\n";
+        return std::nullopt;
+      }
+      a.threads = threads;
     } else if (arg == "--surface") {
       const auto v = value();
       if (!v) return std::nullopt;
@@ -127,6 +143,7 @@ int run_command(std::span<const std::string_view> args, std::ostream& out, std::
     const Topology topology = build_topology(job.mesh);
     const bool terminal = isatty(fileno(stdout)) != 0;
     FlowContext context;
+    context.threads = arguments->threads.value_or(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
     context.observer = [&](const StepMetrics& m) {
       if (job.flow.type == FlowType::None) return;
       out << "step " << m.step;

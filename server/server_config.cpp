@@ -13,6 +13,8 @@ constexpr std::string_view kUsage =
     "  --host H              address to bind (127.0.0.1; 0.0.0.0 in the container)\n"
     "  --port N              TCP port (8080); 0 picks a free port and logs it\n"
     "  --workers N           jobs running at once (2)\n"
+    "  --job-threads N       threads each job's knot geometry and Willmore assembly use (1: with\n"
+    "                        --workers 2 on two cores every core is busy already)\n"
     "  --queue-capacity N    jobs waiting beyond the running ones (16); more get 503 + Retry-After\n"
     "  --cache-bytes B       basis cache limit (512M; k/M/G suffixes)\n"
     "  --max-body-bytes B    request body limit (16M); larger requests get 413\n"
@@ -100,6 +102,7 @@ ServerConfig parse_server_config(std::span<const std::string_view> args,
       if (!n) bad(what, v, "a port number 0..65535");
       c.port = *n;
     } else if (name == "workers") c.workers = count(what, v, 1);
+    else if (name == "job-threads") c.job_threads = count(what, v, 1);
     else if (name == "queue-capacity") c.queue_capacity = count(what, v, 1);
     else if (name == "io-threads") c.io_threads = count(what, v, 1);
     else if (name == "cache-bytes" || name == "max-body-bytes") {
@@ -140,7 +143,7 @@ ServerConfig parse_server_config(std::span<const std::string_view> args,
     }
     return true;
   };
-  static constexpr std::string_view kNames[] = {"host", "port", "workers", "queue-capacity", "cache-bytes", "max-body-bytes",
+  static constexpr std::string_view kNames[] = {"host", "port", "workers", "job-threads", "queue-capacity", "cache-bytes", "max-body-bytes",
                                                 "job-time-limit", "result-ttl", "shutdown-grace", "log-level", "log-format",
                                                 "api-key", "cors-origins", "io-threads", "idle-timeout", "sse-keepalive",
                                                 "web-root"};

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "engine/core/errors.h"
+#include "engine/core/parallel.h"
 
 namespace subflow {
 
@@ -18,9 +19,10 @@ double mean_curvature(const Eigen::Vector3d& xs, const Eigen::Vector3d& xt, cons
   return (g22 * xss.dot(n) - 2 * g12 * xst.dot(n) + g11 * xtt.dot(n)) / (2 * g);
 }
 
-void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vector<KnotGeometry>& out) {
-  out.resize(table.num_knots());
-  for (int e = 0; e < table.num_elements; ++e) {
+namespace {
+
+void evaluate_elements(const BasisTable& table, const Points& X, int first, int last, std::vector<KnotGeometry>& out) {
+  for (int e = first; e < last; ++e) {
     const int n = table.support_size(e);
     const int* support = table.element_support(e);
     for (int q = table.knot_first[e]; q < table.knot_first[e + 1]; ++q) {
@@ -51,6 +53,21 @@ void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vecto
       G.dA = table.weight[q] * G.sqrt_g;
     }
   }
+}
+
+}  // namespace
+
+void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vector<KnotGeometry>& out, int threads) {
+  out.resize(table.num_knots());
+  if (threads <= 1) {
+    evaluate_elements(table, X, 0, table.num_elements, out);
+    return;
+  }
+  std::vector<double> cost(static_cast<std::size_t>(table.num_elements));
+  for (int e = 0; e < table.num_elements; ++e)
+    cost[e] = static_cast<double>(table.knot_first[e + 1] - table.knot_first[e]) * table.support_size(e);
+  const std::vector<int> bounds = balanced_bounds(cost, threads);
+  run_chunks(threads, [&](int c) { evaluate_elements(table, X, bounds[c], bounds[c + 1], out); });
 }
 
 }  // namespace subflow

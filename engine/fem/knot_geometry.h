@@ -40,7 +40,8 @@ inline void scaled_metric_gradients(const KnotGeometry& G, const double* ps, con
 
 /// Geometry at every knot of `table` for control points X (#V(0) by 3). `out` is resized once
 /// and reused across steps. Throws NumericalError if a knot's metric is degenerate or not
-/// finite (a folded or collapsed surface).
-void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vector<KnotGeometry>& out);
+/// finite (a folded or collapsed surface). `threads` > 1 splits the elements among that many
+/// threads (engine/core/parallel.h); the result is the same.
+void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vector<KnotGeometry>& out, int threads = 1);
 
 }  // namespace subflow

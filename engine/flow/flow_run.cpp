@@ -95,7 +95,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
   Points& X = result.X;
   SurfaceMetrics current;
   try {
-    evaluate_knot_geometry(topo->basis, X, geometry);
+    evaluate_knot_geometry(topo->basis, X, geometry, context.threads);
     current = surface_metrics(topo->basis, geometry, closed);
   } catch (const NumericalError& e) {
     finish(StopReason::Diverged, std::string("the initial surface is degenerate: ") + e.what());
@@ -124,6 +124,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
       std::vector<ConormalSide> sides = conormal_sides(t, pieces, curves, X);
       willmore_pattern.emplace(build_willmore_pattern(t, topo->basis, std::move(pieces), std::move(sides)));
       willmore.emplace(topo->basis, *willmore_pattern);
+      willmore->set_threads(context.threads);
     } else {
       mcf.emplace(topo->basis, topo->mcf);
     }
@@ -162,7 +163,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
           regularizer->run(X, options.regularization);
           row.seconds_regularize = seconds_since(reg_start);
         }
-        evaluate_knot_geometry(topo->basis, X, geometry);
+        evaluate_knot_geometry(topo->basis, X, geometry, context.threads);
       } catch (const NumericalError& e) {
         X = previous;
         finish(StopReason::Diverged, std::string("step ") + std::to_string(step) + ": " + e.what());
@@ -215,7 +216,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
   try {
     const BasisTable finer = build_basis_table(t, k + 1);
     std::vector<KnotGeometry> g;
-    evaluate_knot_geometry(finer, X, g);
+    evaluate_knot_geometry(finer, X, g, context.threads);
     result.final_metrics = surface_metrics(finer, g, closed);
     StepMetrics last = metrics_row(result.history.back().step, result.history.back().time, tau, result.final_metrics);
     report(last);

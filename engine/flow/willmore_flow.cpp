@@ -6,6 +6,7 @@
 #include <map>
 
 #include "engine/core/errors.h"
+#include "engine/core/parallel.h"
 
 namespace subflow {
 
@@ -120,25 +121,71 @@ WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern&
   for (std::size_t i = 0; i < pattern.sides.size(); ++i) block_vertex_[pattern.side_block[i]] = pattern.sides[i].vertex;
 }
 
-void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
-  std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
-  rhs_.setZero();
-  normal_.assign(table_.num_control, Eigen::Vector3d::Zero());
-  const WillmorePattern& p = pattern_;
-  double* values = A_.valuePtr();
-  const int* outer = A_.outerIndexPtr();
-  // Boundary integrals: ½ b on the rows of the sides' 𝐇 blocks.
-  for (std::size_t i = 0; i < p.sides.size(); ++i) rhs_.segment<3>(3 * p.side_block[i]) += 0.5 * p.sides[i].integral;
-
+void WillmoreStepper::set_threads(int threads) {
+  threads = std::max(1, std::min(threads, table_.num_elements));
+  std::vector<double> cost(static_cast<std::size_t>(table_.num_elements));
   for (int e = 0; e < table_.num_elements; ++e) {
+    const double n = table_.support_size(e);
+    cost[e] = static_cast<double>(table_.knot_first[e + 1] - table_.knot_first[e]) * n * n;
+  }
+  element_bounds_ = balanced_bounds(cost, threads);
+  accumulators_.resize(static_cast<std::size_t>(threads));
+  for (std::size_t c = 1; c < accumulators_.size(); ++c) accumulators_[c].own_values.resize(A_.nonZeros());
+}
+
+void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
+  if (accumulators_.empty()) set_threads(1);
+  const int threads = static_cast<int>(accumulators_.size());
+  // Boundary integrals: ½ b on the rows of the sides' 𝐇 blocks.
+  rhs_.setZero();
+  for (std::size_t i = 0; i < pattern_.sides.size(); ++i)
+    rhs_.segment<3>(3 * pattern_.side_block[i]) += 0.5 * pattern_.sides[i].integral;
+  accumulators_[0].values = A_.valuePtr();
+  for (std::size_t c = 1; c < accumulators_.size(); ++c) accumulators_[c].values = accumulators_[c].own_values.data();
+  run_chunks(threads, [&](int c) {
+    Accumulator& sum = accumulators_[c];
+    std::fill(sum.values, sum.values + A_.nonZeros(), 0.0);
+    sum.rhs.setZero(rhs_.size());
+    sum.normal.assign(table_.num_control, Eigen::Vector3d::Zero());
+    assemble_elements(element_bounds_[c], element_bounds_[c + 1], geometry, X, tau, sum);
+  });
+  // Add the other threads' sums into the first's, each thread a slice of the values.
+  if (threads > 1) {
+    const Eigen::Index nnz = A_.nonZeros();
+    run_chunks(threads, [&](int c) {
+      const Eigen::Index first = nnz * c / threads, last = nnz * (c + 1) / threads;
+      double* total = A_.valuePtr();
+      for (int t = 1; t < threads; ++t) {
+        const double* part = accumulators_[t].values;
+        for (Eigen::Index k = first; k < last; ++k) total[k] += part[k];
+      }
+    });
+  }
+  normal_.swap(accumulators_[0].normal);
+  rhs_ += accumulators_[0].rhs;
+  for (int t = 1; t < threads; ++t) {
+    rhs_ += accumulators_[t].rhs;
+    for (std::size_t v = 0; v < normal_.size(); ++v) normal_[v] += accumulators_[t].normal[v];
+  }
+  if (shifted_) add_diagonal_shift();
+}
+
+void WillmoreStepper::assemble_elements(int first, int last, const std::vector<KnotGeometry>& geometry, const Points& X,
+                                        double tau, Accumulator& sum) const {
+  const WillmorePattern& p = pattern_;
+  double* values = sum.values;
+  const int* outer = A_.outerIndexPtr();
+  WillmoreElementMatrices& element = sum.element;
+  Eigen::VectorXd& rhs = sum.rhs;
+  for (int e = first; e < last; ++e) {
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
     const int* y_of = p.y_of_support.data() + table_.support_first[e];
-    element_.reset(n);
+    element.reset(n);
     for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
       const double* phi = table_.basis(q, e, kValue);
-      element_.add_knot(geometry[q], phi, table_.basis(q, e, kDs), table_.basis(q, e, kDt));
-      for (int a = 0; a < n; ++a) normal_[s[a]] += (phi[a] * geometry[q].dA) * geometry[q].n;
+      element.add_knot(geometry[q], phi, table_.basis(q, e, kDs), table_.basis(q, e, kDt));
+      for (int a = 0; a < n; ++a) sum.normal[s[a]] += (phi[a] * geometry[q].dA) * geometry[q].n;
     }
     const int* k = p.scatter.data() + p.scatter_first[e];
     for (int a = 0; a < n; ++a) {
@@ -150,8 +197,8 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
       const int y_width = ya >= 0 ? outer[3 * ya + 1] - outer[3 * ya] : 0;
       for (int b = 0; b < n; ++b) {
         const int* kab = k + 4 * (static_cast<std::size_t>(a) * n + b);
-        const std::size_t ab = element_.packed_index(a, b);
-        const double m = element_.mass(ab), l = element_.stiffness(ab);
+        const std::size_t ab = element.packed_index(a, b);
+        const double m = element.mass(ab), l = element.stiffness(ab);
         const bool b_moves = p.x_block[s[b]] >= 0;
         if (xa >= 0) {
           if (kab[0] >= 0)
@@ -161,22 +208,21 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
             for (int r = 0; r < 3; ++r) {
               double* entry = x_rows + r * x_width + kab[1];
               for (int c = 0; c < 3; ++c)
-                entry[c] += tau * (element_.coupling(kIndex[r][c], ab) - element_.transport(r, c, a, b));
+                entry[c] += tau * (element.coupling(kIndex[r][c], ab) - element.transport(r, c, a, b));
             }
           }
-          if (b_moves) rhs_.segment<3>(3 * xa) += m * X.row(s[b]).transpose();
+          if (b_moves) rhs.segment<3>(3 * xa) += m * X.row(s[b]).transpose();
         }
         if (ya >= 0) {
           if (kab[2] >= 0)
             for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[2]] += 0.5 * l;
           if (kab[3] >= 0)
             for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[3]] += m;
-          if (!b_moves) rhs_.segment<3>(3 * ya) -= 0.5 * l * X.row(s[b]).transpose();
+          if (!b_moves) rhs.segment<3>(3 * ya) -= 0.5 * l * X.row(s[b]).transpose();
         }
       }
     }
   }
-  if (shifted_) add_diagonal_shift();
 }
 
 void WillmoreStepper::add_diagonal_shift() {

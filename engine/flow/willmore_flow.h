@@ -70,6 +70,9 @@ class WillmoreStepper {
  public:
   WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver = {});
 
+  /// Assembles on `threads` threads from now on: each sums its share of the elements into
+  /// its own copy of the values, and the copies are added (same result to rounding).
+  void set_threads(int threads);
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
   /// \throws InvalidInputError at /mesh if the system is too large for the direct solver.
@@ -82,6 +85,18 @@ class WillmoreStepper {
   int factorizations() const { return solver_.factorizations(); }
 
  private:
+  /// What one thread sums: matrix values (the first thread writes into A_ itself), right-hand
+  /// side and vertex normals, over elements [first, last).
+  struct Accumulator {
+    double* values = nullptr;
+    std::vector<double> own_values;
+    Eigen::VectorXd rhs;
+    std::vector<Eigen::Vector3d> normal;
+    WillmoreElementMatrices element;
+  };
+  void assemble_elements(int first, int last, const std::vector<KnotGeometry>& geometry, const Points& X, double tau,
+                         Accumulator& sum) const;
+
   const BasisTable& table_;
   /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
   void add_diagonal_shift();
@@ -94,7 +109,8 @@ class WillmoreStepper {
   std::vector<int> diagonal_;  // value indices of A_'s diagonal
   Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
   StaleLuSolver solver_;
-  WillmoreElementMatrices element_;
+  std::vector<Accumulator> accumulators_;  // one per thread
+  std::vector<int> element_bounds_;        // thread c assembles elements [bounds[c], bounds[c + 1])
   std::vector<int> block_vertex_;  // the control vertex of each block of unknowns
   // Per control vertex: Σ φ_v n dA over the knots (the limit normal near v), now and at the
   // last factorisation; per block the rotation between them (see solve()).

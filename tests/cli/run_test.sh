@@ -21,6 +21,11 @@ tris=$(grep -c '^f [^ ]* [^ ]* [^ ]*$' "$out/saddle.obj" || true)
 [ "$quads" = 128 ] || fail "expected 128 quads in the OBJ, got $quads"
 [ "$tris" = 256 ] || fail "expected 256 triangles in the OBJ, got $tris"
 
+# --threads changes the work split, not the surface: the same OBJ on one and on two threads.
+"$subflow" run "$job" -o "$out/saddle-1thread.obj" --level 1 --threads 1 >/dev/null
+"$subflow" run "$job" -o "$out/saddle-2threads.obj" --level 1 --threads 2 >/dev/null
+cmp -s "$out/saddle-1thread.obj" "$out/saddle-2threads.obj" || fail "--threads 2 changed the result"
+
 # Mean curvature flow on the shipped catenoid example: converges, writes the metrics CSV whose
 # last row (the result at quadrature level k+1) has the catenoid's area 4.883797 within 1e-4.
 "$subflow" run "$src/examples/catenoid.json" -o "$out/catenoid.glb" --metrics "$out/catenoid.csv" >"$out/catenoid.log"
@@ -51,6 +56,7 @@ set +e
 "$subflow" run "$out/does-not-exist.json" 2>/dev/null; c1=$?
 "$subflow" run "$job" -o "$out/x.stl" 2>/dev/null; c2=$?
 "$subflow" run "$job" --level 9 2>/dev/null; c3=$?
+"$subflow" run "$job" --threads 0 2>/dev/null; c4=$?
 set -e
-[ $c1 = 2 ] && [ $c2 = 2 ] && [ $c3 = 2 ] || fail "usage errors: exits $c1 $c2 $c3, expected 2 2 2"
+[ $c1 = 2 ] && [ $c2 = 2 ] && [ $c3 = 2 ] && [ $c4 = 2 ] || fail "usage errors: exits $c1 $c2 $c3 $c4, expected 2 2 2 2"
 echo "cli run: all checks passed"

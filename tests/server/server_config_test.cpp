@@ -20,6 +20,7 @@ TEST(ServerConfig, DefaultsOfApiMd) {
   EXPECT_EQ(c.host, "127.0.0.1");
   EXPECT_EQ(c.port, 8080);
   EXPECT_EQ(c.workers, 2u);
+  EXPECT_EQ(c.job_threads, 1u);  // two workers on two cores: each job one thread
   EXPECT_EQ(c.log_format, "text");
   EXPECT_TRUE(c.api_key.empty());
 }
@@ -27,11 +28,12 @@ TEST(ServerConfig, DefaultsOfApiMd) {
 TEST(ServerConfig, FlagsOverrideEnvironment) {
   const ServerConfig c = parse({"--port", "0", "--workers=3", "--cache-bytes", "64M", "--job-time-limit", "5m", "--cors-origins",
                                 "https://a.example, https://b.example"},
-                               {{"SUBFLOW_PORT", "9000"}, {"SUBFLOW_HOST", "0.0.0.0"}, {"SUBFLOW_API_KEY", "k"},
+                               {{"SUBFLOW_PORT", "9000"}, {"SUBFLOW_JOB_THREADS", "2"}, {"SUBFLOW_HOST", "0.0.0.0"}, {"SUBFLOW_API_KEY", "k"},
                                 {"SUBFLOW_RESULT_TTL", "2h"}, {"SUBFLOW_LOG_FORMAT", "json"}});
   EXPECT_EQ(c.port, 0);
   EXPECT_EQ(c.host, "0.0.0.0");
   EXPECT_EQ(c.workers, 3u);
+  EXPECT_EQ(c.job_threads, 2u);
   EXPECT_EQ(c.cache_bytes, 64u << 20);
   EXPECT_EQ(c.job_time_limit, std::chrono::seconds(300));
   EXPECT_EQ(c.result_ttl, std::chrono::seconds(7200));
@@ -43,6 +45,7 @@ TEST(ServerConfig, FlagsOverrideEnvironment) {
 TEST(ServerConfig, BadValuesNameTheSetting) {
   EXPECT_THROW(parse({"--port", "70000"}), std::invalid_argument);
   EXPECT_THROW(parse({"--workers", "0"}), std::invalid_argument);
+  EXPECT_THROW(parse({"--job-threads", "0"}), std::invalid_argument);
   EXPECT_THROW(parse({"--log-format", "xml"}), std::invalid_argument);
   EXPECT_THROW(parse({"--colour", "red"}), std::invalid_argument);
   EXPECT_THROW(parse({"--port"}), std::invalid_argument);

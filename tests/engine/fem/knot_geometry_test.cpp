@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/core/errors.h"
 #include "engine/fem/basis_table.h"
 #include "engine/fem/surface_metrics.h"
 #include "engine/mesh/build_topology.h"
@@ -571,6 +572,41 @@ TEST(KnotGeometry, FlippingOrientationFlipsNormalAndMeanCurvatureOnly) {
       EXPECT_NEAR(*ea.metrics.volume, -*eb.metrics.volume, 1e-12 * std::abs(*ea.metrics.volume)) << c;
     }
   }
+}
+
+
+/// Threads split the elements; each knot is computed by the same arithmetic, so the geometry is
+/// bitwise the same, and a degenerate knot is reported as the serial loop would (the first).
+TEST(KnotGeometry, ThreadsGiveTheSameGeometryAndTheSameFirstError) {
+  const ControlMesh m = corpus::polar_disk(24, 6, 1.0);
+  const Topology t = build_topology(m);
+  const BasisTable table = build_basis_table(t, 1);
+  std::vector<KnotGeometry> one, three;
+  evaluate_knot_geometry(table, m.positions, one);
+  evaluate_knot_geometry(table, m.positions, three, 3);
+  ASSERT_EQ(one.size(), three.size());
+  for (std::size_t q = 0; q < one.size(); ++q) {
+    ASSERT_EQ(one[q].x, three[q].x) << q;
+    ASSERT_EQ(one[q].n, three[q].n) << q;
+    ASSERT_EQ(one[q].H, three[q].H) << q;
+    ASSERT_EQ(one[q].dA, three[q].dA) << q;
+  }
+  // Collapse the outer three rings to a point: the elements there (late in the order) degenerate.
+  Points X = m.positions;
+  for (int v = m.num_vertices() - 3 * 24; v < m.num_vertices(); ++v) X.row(v).setZero();
+  auto error = [&](int threads) {
+    std::vector<KnotGeometry> g;
+    try {
+      evaluate_knot_geometry(table, X, g, threads);
+    } catch (const NumericalError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string serial = error(1);
+  EXPECT_NE(serial, "no error");
+  EXPECT_EQ(error(2), serial);
+  EXPECT_EQ(error(5), serial);
 }
 
 }  // namespace

@@ -232,6 +232,41 @@ TEST(WillmoreFlow, KeptFactorsFollowTheSurfaceTurning) {
   EXPECT_GT((moved - m.positions).cwiseAbs().maxCoeff(), 1e-4);  // the step does move the sheet
 }
 
+/// Assembly on several threads sums the same element matrices in another order: the system
+/// equals the one-thread system to rounding, and so do the flow's steps.
+TEST(WillmoreFlow, ThreadedAssemblyGivesTheSameSystemAndFlow) {
+  const ControlMesh m = disk_with_conormals(24, 6, 0.4);  // hybrid, with co-normal unknowns
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  const WillmorePattern pattern =
+      build_willmore_pattern(t, ft.basis, surface_pieces(t), conormal_sides(t, surface_pieces(t), m.curves, m.positions));
+  ASSERT_FALSE(pattern.sides.empty());
+  std::vector<KnotGeometry> geometry;
+  evaluate_knot_geometry(ft.basis, m.positions, geometry);
+  WillmoreStepper one(ft.basis, pattern), three(ft.basis, pattern);
+  three.set_threads(3);
+  for (int repeat = 0; repeat < 2; ++repeat) {  // the second assembly reuses the thread buffers
+    one.assemble(geometry, m.positions, 1e-3);
+    three.assemble(geometry, m.positions, 1e-3);
+    const Eigen::Map<const Eigen::VectorXd> a(one.matrix().valuePtr(), one.matrix().nonZeros());
+    const Eigen::Map<const Eigen::VectorXd> b(three.matrix().valuePtr(), three.matrix().nonZeros());
+    EXPECT_GT(a.cwiseAbs().maxCoeff(), 0);
+    EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-14 * a.cwiseAbs().maxCoeff());
+    EXPECT_LT((one.rhs() - three.rhs()).cwiseAbs().maxCoeff(), 1e-14 * one.rhs().cwiseAbs().maxCoeff());
+  }
+  FlowContext serial, parallel;
+  parallel.threads = 2;
+  const FlowResult r1 = run_flow(t, m.positions, m.curves, willmore(0.002, 5), serial);
+  const FlowResult r2 = run_flow(t, m.positions, m.curves, willmore(0.002, 5), parallel);
+  ASSERT_EQ(r1.stop, StopReason::MaxSteps) << r1.message;
+  ASSERT_EQ(r2.stop, StopReason::MaxSteps) << r2.message;
+  // The steps agree to the linear solver's accuracy (relative residual 1e-10, amplified by the
+  // system's condition; measured 1.2e-8), far below the steps themselves.
+  EXPECT_GT((r1.X - m.positions).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LT((r1.X - r2.X).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_NEAR(r1.final_metrics.willmore_energy, r2.final_metrics.willmore_energy, 1e-9);
+}
+
 /// A system whose LU factors would exceed the direct solver's memory limit fails the step as
 /// invalid input at /mesh (a job error naming the cause), not as a numerical divergence.
 TEST(WillmoreFlow, AMeshTooLargeForTheDirectSolverIsAnInputError) {
