@@ -1,6 +1,7 @@
 #include "engine/flow/willmore_element.h"
 
 #include <algorithm>
+#include <cstdint>
 
 namespace subflow {
 namespace {
@@ -77,16 +78,28 @@ void knot_kernel(int n, const double* phi, const double* ps, const double* pt, c
 void WillmoreElementMatrices::reset(int n) {
   n_ = n;
   packed_ = static_cast<std::size_t>(n) * (n + 1) / 2;
-  full_ = static_cast<std::size_t>(n) * n;
-  upper_.assign(8 * packed_, 0.0);
-  transport_.assign(9 * full_, 0.0);
-  gs_.resize(n);
-  gt_.resize(n);
-  w_.resize(3 * static_cast<std::size_t>(n));
+  // The nine transport blocks are written in one loop; with n² entries apart (2 KB for n = 16)
+  // every other stream would sit a multiple of 4 KB from another, and the CPU would take loads
+  // and stores of different streams for the same address (4K aliasing). A cache line between
+  // them avoids it; so does one between the buffers below.
+  full_ = static_cast<std::size_t>(n) * n + 8;
+  constexpr std::size_t kLine = 8;  // doubles per cache line
+  auto lines = [](std::size_t count) { return (count + kLine - 1) / kLine * kLine + kLine; };
+  const std::size_t upper = lines(8 * packed_), transport = lines(9 * full_), gradient = lines(n);
+  storage_.resize(upper + transport + 2 * gradient + lines(3 * static_cast<std::size_t>(n)) + kLine);
+  double* base = storage_.data();
+  base += (kLine - (reinterpret_cast<std::uintptr_t>(base) / sizeof(double)) % kLine) % kLine;
+  upper_ = base;
+  transport_ = upper_ + upper;
+  gs_ = transport_ + transport;
+  gt_ = gs_ + gradient;
+  w_ = gt_ + gradient;
+  std::fill(upper_, upper_ + 8 * packed_, 0.0);
+  std::fill(transport_, transport_ + 9 * full_, 0.0);
 }
 
 void WillmoreElementMatrices::add_knot(const KnotGeometry& G, const double* phi, const double* ps, const double* pt) {
-  scaled_metric_gradients(G, ps, pt, n_, gs_.data(), gt_.data());
+  scaled_metric_gradients(G, ps, pt, n_, gs_, gt_);
   for (int r = 0; r < 3; ++r)
     for (int b = 0; b < n_; ++b) w_[r * n_ + b] = G.ns[r] * gs_[b] + G.nt[r] * gt_[b];
   const Eigen::Vector3d& n = G.n;
@@ -94,7 +107,7 @@ void WillmoreElementMatrices::add_knot(const KnotGeometry& G, const double* phi,
                       2 * (G.H * G.H - G.K),
                       {n.x(), n.y(), n.z()},
                       {n.x() * n.x(), n.x() * n.y(), n.x() * n.z(), n.y() * n.y(), n.y() * n.z(), n.z() * n.z()}};
-  knot_kernel(n_, phi, ps, pt, gs_.data(), gt_.data(), w_.data(), k, packed_, upper_.data(), full_, transport_.data());
+  knot_kernel(n_, phi, ps, pt, gs_, gt_, w_, k, packed_, upper_, full_, transport_);
 }
 
 }  // namespace subflow

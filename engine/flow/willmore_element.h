@@ -36,10 +36,22 @@ class WillmoreElementMatrices {
     return transport_[static_cast<std::size_t>(3 * r + c) * full_ + static_cast<std::size_t>(a) * n_ + b];
   }
 
+  /// The same storage as raw arrays, for the scatter loop (which, holding them in locals, need not
+  /// reload them after each store into the matrix): upper triangles, `packed_size()` entries
+  /// each, in the order mass, stiffness, coupling 0..5; transport blocks of n² entries,
+  /// `transport_stride()` apart.
+  const double* upper_data() const { return upper_; }
+  const double* transport_data() const { return transport_; }
+  std::size_t packed_size() const { return packed_; }
+  std::size_t transport_stride() const { return full_; }  // entries from one transport block to the next
+
  private:
   int n_ = 0;
   std::size_t packed_ = 0, full_ = 0;
-  std::vector<double> upper_, transport_, gs_, gt_, w_;
+  // One buffer, cache-line aligned, laid out by reset() so that the streams a knot reads and
+  // writes are not a multiple of 4 KB apart (the layout, not malloc, decides the speed).
+  std::vector<double> storage_;
+  double *upper_ = nullptr, *transport_ = nullptr, *gs_ = nullptr, *gt_ = nullptr, *w_ = nullptr;
 };
 
 }  // namespace subflow

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
 
 #include "engine/core/errors.h"
 #include "engine/core/parallel.h"
@@ -123,61 +124,83 @@ WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern&
 
 void WillmoreStepper::set_threads(int threads) {
   threads = std::max(1, std::min(threads, table_.num_elements));
-  std::vector<double> cost(static_cast<std::size_t>(table_.num_elements));
-  for (int e = 0; e < table_.num_elements; ++e) {
-    const double n = table_.support_size(e);
-    cost[e] = static_cast<double>(table_.knot_first[e + 1] - table_.knot_first[e]) * n * n;
+  element_.resize(static_cast<std::size_t>(threads));
+  band_elements_.assign(static_cast<std::size_t>(threads), {});
+  straddling_elements_.clear();
+  if (threads == 1) {
+    band_elements_[0].resize(static_cast<std::size_t>(table_.num_elements));
+    std::iota(band_elements_[0].begin(), band_elements_[0].end(), 0);
+    return;
   }
-  element_bounds_ = balanced_bounds(cost, threads);
-  accumulators_.resize(static_cast<std::size_t>(threads));
-  for (std::size_t c = 1; c < accumulators_.size(); ++c) accumulators_[c].own_values.resize(A_.nonZeros());
+  // Breadth-first order of the control vertices over "shares an element's support", from a
+  // far vertex of each component (the end of a first search), so that the bands are slabs
+  // with short boundaries.
+  const int V = table_.num_control;
+  std::vector<std::vector<int>> elements_of(static_cast<std::size_t>(V));
+  for (int e = 0; e < table_.num_elements; ++e)
+    for (int a = 0; a < table_.support_size(e); ++a) elements_of[table_.element_support(e)[a]].push_back(e);
+  std::vector<int> order, band(static_cast<std::size_t>(V), -1);
+  order.reserve(static_cast<std::size_t>(V));
+  std::vector<char> element_seen(static_cast<std::size_t>(table_.num_elements));
+  auto search = [&](int root, std::vector<char>& seen, std::vector<int>& visited) {
+    const std::size_t begin = visited.size();
+    seen[root] = 1;
+    visited.push_back(root);
+    for (std::size_t h = begin; h < visited.size(); ++h)
+      for (const int e : elements_of[visited[h]]) {
+        if (element_seen[e]) continue;
+        element_seen[e] = 1;
+        for (int a = 0; a < table_.support_size(e); ++a) {
+          const int w = table_.element_support(e)[a];
+          if (!seen[w]) {
+            seen[w] = 1;
+            visited.push_back(w);
+          }
+        }
+      }
+  };
+  std::vector<char> seen(static_cast<std::size_t>(V)), probe_seen(static_cast<std::size_t>(V));
+  std::vector<int> probe;
+  for (int v = 0; v < V; ++v) {
+    if (seen[v] || elements_of[v].empty()) continue;
+    probe.clear();
+    std::fill(element_seen.begin(), element_seen.end(), 0);
+    search(v, probe_seen, probe);
+    std::fill(element_seen.begin(), element_seen.end(), 0);
+    search(probe.back(), seen, order);
+  }
+  for (std::size_t i = 0; i < order.size(); ++i)
+    band[order[i]] = static_cast<int>(i * static_cast<std::size_t>(threads) / order.size());
+  for (int e = 0; e < table_.num_elements; ++e) {
+    const int* support = table_.element_support(e);
+    const int b = band[support[0]];
+    bool within = true;
+    for (int a = 1; a < table_.support_size(e) && within; ++a) within = band[support[a]] == b;
+    (within ? band_elements_[b] : straddling_elements_).push_back(e);
+  }
 }
 
 void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
-  if (accumulators_.empty()) set_threads(1);
-  const int threads = static_cast<int>(accumulators_.size());
-  // Boundary integrals: ½ b on the rows of the sides' 𝐇 blocks.
+  if (element_.empty()) set_threads(1);
+  std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
   rhs_.setZero();
+  normal_.assign(table_.num_control, Eigen::Vector3d::Zero());
+  // Boundary integrals: ½ b on the rows of the sides' 𝐇 blocks.
   for (std::size_t i = 0; i < pattern_.sides.size(); ++i)
     rhs_.segment<3>(3 * pattern_.side_block[i]) += 0.5 * pattern_.sides[i].integral;
-  accumulators_[0].values = A_.valuePtr();
-  for (std::size_t c = 1; c < accumulators_.size(); ++c) accumulators_[c].values = accumulators_[c].own_values.data();
-  run_chunks(threads, [&](int c) {
-    Accumulator& sum = accumulators_[c];
-    std::fill(sum.values, sum.values + A_.nonZeros(), 0.0);
-    sum.rhs.setZero(rhs_.size());
-    sum.normal.assign(table_.num_control, Eigen::Vector3d::Zero());
-    assemble_elements(element_bounds_[c], element_bounds_[c + 1], geometry, X, tau, sum);
-  });
-  // Add the other threads' sums into the first's, each thread a slice of the values.
-  if (threads > 1) {
-    const Eigen::Index nnz = A_.nonZeros();
-    run_chunks(threads, [&](int c) {
-      const Eigen::Index first = nnz * c / threads, last = nnz * (c + 1) / threads;
-      double* total = A_.valuePtr();
-      for (int t = 1; t < threads; ++t) {
-        const double* part = accumulators_[t].values;
-        for (Eigen::Index k = first; k < last; ++k) total[k] += part[k];
-      }
-    });
-  }
-  normal_.swap(accumulators_[0].normal);
-  rhs_ += accumulators_[0].rhs;
-  for (int t = 1; t < threads; ++t) {
-    rhs_ += accumulators_[t].rhs;
-    for (std::size_t v = 0; v < normal_.size(); ++v) normal_[v] += accumulators_[t].normal[v];
-  }
+  run_chunks(static_cast<int>(element_.size()),
+             [&](int c) { assemble_elements(band_elements_[c], geometry, X, tau, element_[c]); });
+  assemble_elements(straddling_elements_, geometry, X, tau, element_[0]);
   if (shifted_) add_diagonal_shift();
 }
 
-void WillmoreStepper::assemble_elements(int first, int last, const std::vector<KnotGeometry>& geometry, const Points& X,
-                                        double tau, Accumulator& sum) const {
+void WillmoreStepper::assemble_elements(const std::vector<int>& elements, const std::vector<KnotGeometry>& geometry,
+                                        const Points& X, double tau, WillmoreElementMatrices& element) {
   const WillmorePattern& p = pattern_;
-  double* values = sum.values;
-  const int* outer = A_.outerIndexPtr();
-  WillmoreElementMatrices& element = sum.element;
-  Eigen::VectorXd& rhs = sum.rhs;
-  for (int e = first; e < last; ++e) {
+  double* const values = A_.valuePtr();
+  double* const rhs = rhs_.data();
+  const int* const outer = A_.outerIndexPtr();
+  for (const int e : elements) {
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
     const int* y_of = p.y_of_support.data() + table_.support_first[e];
@@ -185,9 +208,12 @@ void WillmoreStepper::assemble_elements(int first, int last, const std::vector<K
     for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
       const double* phi = table_.basis(q, e, kValue);
       element.add_knot(geometry[q], phi, table_.basis(q, e, kDs), table_.basis(q, e, kDt));
-      for (int a = 0; a < n; ++a) sum.normal[s[a]] += (phi[a] * geometry[q].dA) * geometry[q].n;
+      for (int a = 0; a < n; ++a) normal_[s[a]] += (phi[a] * geometry[q].dA) * geometry[q].n;
     }
     const int* k = p.scatter.data() + p.scatter_first[e];
+    const double* const upper = element.upper_data();
+    const double* const transport = element.transport_data();
+    const std::size_t packed = element.packed_size(), full = element.transport_stride();
     for (int a = 0; a < n; ++a) {
       const int xa = p.x_block[s[a]], ya = y_of[a];
       // The three scalar rows of a block row have equal length: row 3R + r starts r·width on.
@@ -197,8 +223,8 @@ void WillmoreStepper::assemble_elements(int first, int last, const std::vector<K
       const int y_width = ya >= 0 ? outer[3 * ya + 1] - outer[3 * ya] : 0;
       for (int b = 0; b < n; ++b) {
         const int* kab = k + 4 * (static_cast<std::size_t>(a) * n + b);
-        const std::size_t ab = element.packed_index(a, b);
-        const double m = element.mass(ab), l = element.stiffness(ab);
+        const std::size_t ab = element.packed_index(a, b), a_b = static_cast<std::size_t>(a) * n + b;
+        const double m = upper[ab], l = upper[packed + ab];
         const bool b_moves = p.x_block[s[b]] >= 0;
         if (xa >= 0) {
           if (kab[0] >= 0)
@@ -208,17 +234,19 @@ void WillmoreStepper::assemble_elements(int first, int last, const std::vector<K
             for (int r = 0; r < 3; ++r) {
               double* entry = x_rows + r * x_width + kab[1];
               for (int c = 0; c < 3; ++c)
-                entry[c] += tau * (element.coupling(kIndex[r][c], ab) - element.transport(r, c, a, b));
+                entry[c] += tau * (upper[(2 + kIndex[r][c]) * packed + ab] - transport[(3 * r + c) * full + a_b]);
             }
           }
-          if (b_moves) rhs.segment<3>(3 * xa) += m * X.row(s[b]).transpose();
+          if (b_moves)
+            for (int r = 0; r < 3; ++r) rhs[3 * xa + r] += m * X(s[b], r);
         }
         if (ya >= 0) {
           if (kab[2] >= 0)
             for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[2]] += 0.5 * l;
           if (kab[3] >= 0)
             for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[3]] += m;
-          if (!b_moves) rhs.segment<3>(3 * ya) -= 0.5 * l * X.row(s[b]).transpose();
+          if (!b_moves)
+            for (int r = 0; r < 3; ++r) rhs[3 * ya + r] -= 0.5 * l * X(s[b], r);
         }
       }
     }

@@ -70,8 +70,10 @@ class WillmoreStepper {
  public:
   WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver = {});
 
-  /// Assembles on `threads` threads from now on: each sums its share of the elements into
-  /// its own copy of the values, and the copies are added (same result to rounding).
+  /// Assembles on `threads` threads from now on (same result to rounding). The control
+  /// vertices are split into bands of a breadth-first order; the elements whose support lies
+  /// in one band write only that band's rows, so the bands are assembled at once, and the few
+  /// elements straddling two bands after them.
   void set_threads(int threads);
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
@@ -85,17 +87,9 @@ class WillmoreStepper {
   int factorizations() const { return solver_.factorizations(); }
 
  private:
-  /// What one thread sums: matrix values (the first thread writes into A_ itself), right-hand
-  /// side and vertex normals, over elements [first, last).
-  struct Accumulator {
-    double* values = nullptr;
-    std::vector<double> own_values;
-    Eigen::VectorXd rhs;
-    std::vector<Eigen::Vector3d> normal;
-    WillmoreElementMatrices element;
-  };
-  void assemble_elements(int first, int last, const std::vector<KnotGeometry>& geometry, const Points& X, double tau,
-                         Accumulator& sum) const;
+  /// Adds the elements' shares into A_, rhs_ and normal_.
+  void assemble_elements(const std::vector<int>& elements, const std::vector<KnotGeometry>& geometry, const Points& X,
+                         double tau, WillmoreElementMatrices& element);
 
   const BasisTable& table_;
   /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
@@ -109,8 +103,9 @@ class WillmoreStepper {
   std::vector<int> diagonal_;  // value indices of A_'s diagonal
   Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
   StaleLuSolver solver_;
-  std::vector<Accumulator> accumulators_;  // one per thread
-  std::vector<int> element_bounds_;        // thread c assembles elements [bounds[c], bounds[c + 1])
+  std::vector<std::vector<int>> band_elements_;  // per thread: elements within its band
+  std::vector<int> straddling_elements_;         // assembled after the bands, on one thread
+  std::vector<WillmoreElementMatrices> element_;  // one per thread
   std::vector<int> block_vertex_;  // the control vertex of each block of unknowns
   // Per control vertex: Σ φ_v n dA over the knots (the limit normal near v), now and at the
   // last factorisation; per block the rotation between them (see solve()).

@@ -254,6 +254,32 @@ TEST(WillmoreFlow, ThreadedAssemblyGivesTheSameSystemAndFlow) {
     EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-14 * a.cwiseAbs().maxCoeff());
     EXPECT_LT((one.rhs() - three.rhs()).cwiseAbs().maxCoeff(), 1e-14 * one.rhs().cwiseAbs().maxCoeff());
   }
+  // Two components (a disk and a shifted copy): the bands follow each in turn.
+  ControlMesh two = corpus::polar_disk(16, 4, 1.0);
+  const int V = two.num_vertices();
+  const std::size_t F = two.faces.size();
+  two.positions.conservativeResize(2 * V, 3);
+  two.positions.bottomRows(V) = two.positions.topRows(V);
+  two.positions.bottomRows(V).col(0).array() += 3.0;
+  two.positions.bottomRows(V).col(2).array() += 0.2 * two.positions.topRows(V).col(0).array().square();
+  for (std::size_t f = 0; f < F; ++f) {
+    Face copy = two.faces[f];
+    for (int i = 0; i < copy.size(); ++i) copy.v[i] += V;
+    two.faces.push_back(copy);
+  }
+  const Topology t2 = build_topology(two);
+  const FlowTopology ft2 = build_flow_topology(t2, 1);
+  const WillmorePattern pattern2 = build_willmore_pattern(t2, ft2.basis, surface_pieces(t2), {});
+  evaluate_knot_geometry(ft2.basis, two.positions, geometry);
+  WillmoreStepper single(ft2.basis, pattern2), pair(ft2.basis, pattern2);
+  pair.set_threads(2);
+  single.assemble(geometry, two.positions, 1e-3);
+  pair.assemble(geometry, two.positions, 1e-3);
+  const Eigen::Map<const Eigen::VectorXd> c(single.matrix().valuePtr(), single.matrix().nonZeros());
+  const Eigen::Map<const Eigen::VectorXd> d(pair.matrix().valuePtr(), pair.matrix().nonZeros());
+  EXPECT_LT((c - d).cwiseAbs().maxCoeff(), 1e-14 * c.cwiseAbs().maxCoeff());
+  EXPECT_LT((single.rhs() - pair.rhs()).cwiseAbs().maxCoeff(), 1e-14 * single.rhs().cwiseAbs().maxCoeff());
+
   FlowContext serial, parallel;
   parallel.threads = 2;
   const FlowResult r1 = run_flow(t, m.positions, m.curves, willmore(0.002, 5), serial);
