@@ -127,6 +127,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
       willmore->set_threads(context.threads);
     } else {
       mcf.emplace(topo->basis, topo->mcf);
+      mcf->set_threads(context.threads);
     }
     std::optional<Regularizer> regularizer;
     if (options.regularization.enabled) regularizer.emplace(t, fixed_vertices(t));

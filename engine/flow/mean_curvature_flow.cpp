@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine/core/errors.h"
+#include "engine/core/parallel.h"
 
 namespace subflow {
 
@@ -62,43 +63,57 @@ McfPattern build_mcf_pattern(const Topology& t, const BasisTable& table) {
 McfStepper::McfStepper(const BasisTable& table, const McfPattern& pattern)
     : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(pattern.num_unknowns, 3), solution_(pattern.num_unknowns, 3) {}
 
+void McfStepper::set_threads(int threads) {
+  bands_ = element_bands(table_, threads);
+  buffers_.resize(bands_.band.size());
+}
+
 void McfStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
+  if (buffers_.empty()) set_threads(1);
   std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
   rhs_.setZero();
-  for (int e = 0; e < table_.num_elements; ++e) {
+  run_chunks(static_cast<int>(buffers_.size()),
+             [&](int c) { assemble_elements(bands_.band[c], geometry, X, tau, buffers_[c]); });
+  assemble_elements(bands_.straddling, geometry, X, tau, buffers_[0]);
+}
+
+void McfStepper::assemble_elements(const std::vector<int>& elements, const std::vector<KnotGeometry>& geometry,
+                                   const Points& X, double tau, ElementBuffers& buffers) {
+  std::vector<double>& mass = buffers.mass, &stiffness = buffers.stiffness, &gs = buffers.gs, &gt = buffers.gt;
+  for (const int e : elements) {
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
-    mass_.assign(static_cast<std::size_t>(n) * n, 0.0);
-    stiffness_.assign(static_cast<std::size_t>(n) * n, 0.0);
-    gs_.resize(n);
-    gt_.resize(n);
+    mass.assign(static_cast<std::size_t>(n) * n, 0.0);
+    stiffness.assign(static_cast<std::size_t>(n) * n, 0.0);
+    gs.resize(n);
+    gt.resize(n);
     for (int q = table_.knot_first[e]; q < table_.knot_first[e + 1]; ++q) {
       const KnotGeometry& G = geometry[q];
       const double* phi = table_.basis(q, e, kValue);
       const double* ps = table_.basis(q, e, kDs);
       const double* pt = table_.basis(q, e, kDt);
-      scaled_metric_gradients(G, ps, pt, n, gs_.data(), gt_.data());
+      scaled_metric_gradients(G, ps, pt, n, gs.data(), gt.data());
       for (int a = 0; a < n; ++a) {  // upper triangle: both matrices are symmetric
         const double ma = G.dA * phi[a];
-        double* mrow = mass_.data() + static_cast<std::size_t>(a) * n;
-        double* lrow = stiffness_.data() + static_cast<std::size_t>(a) * n;
+        double* mrow = mass.data() + static_cast<std::size_t>(a) * n;
+        double* lrow = stiffness.data() + static_cast<std::size_t>(a) * n;
         for (int b = a; b < n; ++b) {
           mrow[b] += ma * phi[b];
-          lrow[b] += gs_[a] * ps[b] + gt_[a] * pt[b];
+          lrow[b] += gs[a] * ps[b] + gt[a] * pt[b];
         }
       }
     }
     for (int a = 0; a < n; ++a)
       for (int b = 0; b < a; ++b) {
-        mass_[static_cast<std::size_t>(a) * n + b] = mass_[static_cast<std::size_t>(b) * n + a];
-        stiffness_[static_cast<std::size_t>(a) * n + b] = stiffness_[static_cast<std::size_t>(b) * n + a];
+        mass[static_cast<std::size_t>(a) * n + b] = mass[static_cast<std::size_t>(b) * n + a];
+        stiffness[static_cast<std::size_t>(a) * n + b] = stiffness[static_cast<std::size_t>(b) * n + a];
       }
     const int* slot = pattern_.scatter.data() + pattern_.scatter_first[e];
     for (int a = 0; a < n; ++a) {
       const int i = pattern_.unknown[s[a]];
       if (i < 0) continue;
       for (int b = 0; b < n; ++b) {
-        const double m = mass_[static_cast<std::size_t>(a) * n + b], l = stiffness_[static_cast<std::size_t>(a) * n + b];
+        const double m = mass[static_cast<std::size_t>(a) * n + b], l = stiffness[static_cast<std::size_t>(a) * n + b];
         if (pattern_.unknown[s[b]] >= 0) {
           A_.valuePtr()[slot[a * n + b]] += m + tau * l;
           rhs_.row(i) += m * X.row(s[b]);

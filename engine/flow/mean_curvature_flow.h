@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "engine/fem/basis_table.h"
+#include "engine/fem/element_bands.h"
 #include "engine/fem/knot_geometry.h"
 #include "engine/mesh/topology.h"
 
@@ -53,6 +54,9 @@ class McfStepper {
 
   /// Assembles the system on the surface given by `geometry` (evaluated at X) into the matrix.
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
+  /// Assembles on `threads` threads from now on, in element bands (element_bands.h); the
+  /// result is the same to rounding.
+  void set_threads(int threads);
   /// Solves it and writes the new positions of the moving vertices into X.
   /// Throws NumericalError if the factorisation fails or the solution is not finite.
   SolveReport solve(Points& X);
@@ -65,7 +69,13 @@ class McfStepper {
   Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> direct_;
   bool analysed_ = false;
-  std::vector<double> mass_, stiffness_, gs_, gt_;  // element buffers
+  struct ElementBuffers {
+    std::vector<double> mass, stiffness, gs, gt;
+  };
+  void assemble_elements(const std::vector<int>& elements, const std::vector<KnotGeometry>& geometry, const Points& X,
+                         double tau, ElementBuffers& buffers);
+  ElementBands bands_;                  // one band per thread
+  std::vector<ElementBuffers> buffers_;  // one per thread
 };
 
 }  // namespace subflow

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <numeric>
 
 #include "engine/core/errors.h"
 #include "engine/core/parallel.h"
@@ -123,61 +122,8 @@ WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern&
 }
 
 void WillmoreStepper::set_threads(int threads) {
-  threads = std::max(1, std::min(threads, table_.num_elements));
-  element_.resize(static_cast<std::size_t>(threads));
-  band_elements_.assign(static_cast<std::size_t>(threads), {});
-  straddling_elements_.clear();
-  if (threads == 1) {
-    band_elements_[0].resize(static_cast<std::size_t>(table_.num_elements));
-    std::iota(band_elements_[0].begin(), band_elements_[0].end(), 0);
-    return;
-  }
-  // Breadth-first order of the control vertices over "shares an element's support", from a
-  // far vertex of each component (the end of a first search), so that the bands are slabs
-  // with short boundaries.
-  const int V = table_.num_control;
-  std::vector<std::vector<int>> elements_of(static_cast<std::size_t>(V));
-  for (int e = 0; e < table_.num_elements; ++e)
-    for (int a = 0; a < table_.support_size(e); ++a) elements_of[table_.element_support(e)[a]].push_back(e);
-  std::vector<int> order, band(static_cast<std::size_t>(V), -1);
-  order.reserve(static_cast<std::size_t>(V));
-  std::vector<char> element_seen(static_cast<std::size_t>(table_.num_elements));
-  auto search = [&](int root, std::vector<char>& seen, std::vector<int>& visited) {
-    const std::size_t begin = visited.size();
-    seen[root] = 1;
-    visited.push_back(root);
-    for (std::size_t h = begin; h < visited.size(); ++h)
-      for (const int e : elements_of[visited[h]]) {
-        if (element_seen[e]) continue;
-        element_seen[e] = 1;
-        for (int a = 0; a < table_.support_size(e); ++a) {
-          const int w = table_.element_support(e)[a];
-          if (!seen[w]) {
-            seen[w] = 1;
-            visited.push_back(w);
-          }
-        }
-      }
-  };
-  std::vector<char> seen(static_cast<std::size_t>(V)), probe_seen(static_cast<std::size_t>(V));
-  std::vector<int> probe;
-  for (int v = 0; v < V; ++v) {
-    if (seen[v] || elements_of[v].empty()) continue;
-    probe.clear();
-    std::fill(element_seen.begin(), element_seen.end(), 0);
-    search(v, probe_seen, probe);
-    std::fill(element_seen.begin(), element_seen.end(), 0);
-    search(probe.back(), seen, order);
-  }
-  for (std::size_t i = 0; i < order.size(); ++i)
-    band[order[i]] = static_cast<int>(i * static_cast<std::size_t>(threads) / order.size());
-  for (int e = 0; e < table_.num_elements; ++e) {
-    const int* support = table_.element_support(e);
-    const int b = band[support[0]];
-    bool within = true;
-    for (int a = 1; a < table_.support_size(e) && within; ++a) within = band[support[a]] == b;
-    (within ? band_elements_[b] : straddling_elements_).push_back(e);
-  }
+  bands_ = element_bands(table_, threads);
+  element_.resize(bands_.band.size());
 }
 
 void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
@@ -189,8 +135,8 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
   for (std::size_t i = 0; i < pattern_.sides.size(); ++i)
     rhs_.segment<3>(3 * pattern_.side_block[i]) += 0.5 * pattern_.sides[i].integral;
   run_chunks(static_cast<int>(element_.size()),
-             [&](int c) { assemble_elements(band_elements_[c], geometry, X, tau, element_[c]); });
-  assemble_elements(straddling_elements_, geometry, X, tau, element_[0]);
+             [&](int c) { assemble_elements(bands_.band[c], geometry, X, tau, element_[c]); });
+  assemble_elements(bands_.straddling, geometry, X, tau, element_[0]);
   if (shifted_) add_diagonal_shift();
 }
 

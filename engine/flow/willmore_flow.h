@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "engine/fem/basis_table.h"
+#include "engine/fem/element_bands.h"
 #include "engine/fem/knot_geometry.h"
 #include "engine/flow/mean_curvature_flow.h"
 #include "engine/flow/pieces.h"
@@ -70,10 +71,8 @@ class WillmoreStepper {
  public:
   WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver = {});
 
-  /// Assembles on `threads` threads from now on (same result to rounding). The control
-  /// vertices are split into bands of a breadth-first order; the elements whose support lies
-  /// in one band write only that band's rows, so the bands are assembled at once, and the few
-  /// elements straddling two bands after them.
+  /// Assembles on `threads` threads from now on, in element bands (element_bands.h); the
+  /// result is the same to rounding.
   void set_threads(int threads);
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
@@ -103,8 +102,7 @@ class WillmoreStepper {
   std::vector<int> diagonal_;  // value indices of A_'s diagonal
   Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
   StaleLuSolver solver_;
-  std::vector<std::vector<int>> band_elements_;  // per thread: elements within its band
-  std::vector<int> straddling_elements_;         // assembled after the bands, on one thread
+  ElementBands bands_;                            // one band per thread
   std::vector<WillmoreElementMatrices> element_;  // one per thread
   std::vector<int> block_vertex_;  // the control vertex of each block of unknowns
   // Per control vertex: Σ φ_v n dA over the knots (the limit normal near v), now and at the

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <numbers>
 
+#include "engine/fem/knot_geometry.h"
 #include "engine/flow/flow_run.h"
 #include "engine/mesh/build_topology.h"
 #include "tests/corpus/corpus.h"
@@ -191,6 +192,32 @@ TEST(MeanCurvatureFlow, TubesConvergeToTheCatenoid) {
     EXPECT_GT(runs[1].max_h_inner, 0.0);
     EXPECT_LT(runs[2].max_h_inner, runs[1].max_h_inner);
   }
+}
+
+
+/// Assembly on several threads (element bands) sums the same element matrices in another order:
+/// the same system to rounding, and the same flow to the solver's tolerance.
+TEST(MeanCurvatureFlow, ThreadedAssemblyGivesTheSameSystemAndFlow) {
+  const ControlMesh m = corpus::catenoid_tube(24, 8, 1.0, 0.4, true);
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  std::vector<KnotGeometry> geometry;
+  evaluate_knot_geometry(ft.basis, m.positions, geometry);
+  McfStepper one(ft.basis, ft.mcf), three(ft.basis, ft.mcf);
+  three.set_threads(3);
+  one.assemble(geometry, m.positions, 0.05);
+  three.assemble(geometry, m.positions, 0.05);
+  Points a = m.positions, b = m.positions;
+  one.solve(a);
+  three.solve(b);
+  EXPECT_GT((a - m.positions).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-12);
+  FlowContext parallel;
+  parallel.threads = 2;
+  const FlowResult r1 = run_flow(t, m.positions, mcf(0.05, 5));
+  const FlowResult r2 = run_flow(t, m.positions, mcf(0.05, 5), parallel);
+  EXPECT_LT((r1.X - r2.X).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NEAR(r1.final_metrics.area, r2.final_metrics.area, 1e-10);
 }
 
 }  // namespace
