@@ -75,21 +75,23 @@ void report_step_times(benchmark::State& state, const StepTimes& times) {
 }
 
 /// MCF steps (LDLᵀ refactor each step).
-void BM_McfStep(benchmark::State& state, bench::SeedSize size) {
+void BM_McfStep(benchmark::State& state, bench::SeedSize size, int threads) {
   const ControlMesh m = bench::seed_sheet(size);
   const Topology t = build_topology(m);
   const FlowTopology ft = build_flow_topology(t, 1);
   McfStepper stepper(ft.basis, ft.mcf);
+  stepper.set_threads(threads);
   std::vector<KnotGeometry> geometry;
   Points X = m.positions;
   StepTimes times;
-  for (auto _ : state) timed_step(ft.basis, stepper, X, geometry, 0.01, times);
+  for (auto _ : state) timed_step(ft.basis, stepper, X, geometry, 0.01, times, threads);
   report_step_times(state, times);
   state.counters["unknowns"] = ft.mcf.num_unknowns;
   state.counters["nonzeros"] = static_cast<double>(ft.mcf.matrix.nonZeros());
 }
-BENCHMARK_CAPTURE(BM_McfStep, fig8, bench::kFig8)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_McfStep, fig9, bench::kFig9)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_McfStep, fig8, bench::kFig8, 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_McfStep, fig9, bench::kFig9, 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_McfStep, fig8_2threads, bench::kFig8, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// A seed sheet with its Willmore pattern (Navier boundary) and stepper.
 struct WillmoreSetup {
@@ -128,6 +130,9 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads)
   for (auto _ : state) timed_step(w.flow.basis, w.stepper, X, geometry, tau, times, threads);
   report_step_times(state, times);
   state.counters["sweeps"] = times.solver_iterations / static_cast<double>(state.iterations());
+  // The seed's Table 5 "One GMRES" column is the time of one GMRES iteration: ours, with the
+  // refactorisations spread over the iterations.
+  if (times.solver_iterations > 0) state.counters["ms_per_sweep"] = 1e3 * times.solve / times.solver_iterations;
   state.counters["refactors"] = w.stepper.factorizations() - factorizations_before;
   state.counters["vertices"] = w.topology.num_vertices();
   state.counters["unknowns"] = 3 * w.pattern.num_blocks;
