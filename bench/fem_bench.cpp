@@ -145,6 +145,17 @@ BENCHMARK_CAPTURE(BM_WillmoreStep, fig7, bench::kFig7, 1)->Unit(benchmark::kMill
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig1_2threads, bench::kFig1, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6_2threads, bench::kFig6, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
 
+/// Assembly alone (knot geometry fixed): for Fig. 7, whose solve is refused.
+void BM_WillmoreAssemble(benchmark::State& state, bench::SeedSize size, int threads) {
+  WillmoreSetup w(size);
+  w.stepper.set_threads(threads);
+  std::vector<KnotGeometry> geometry;
+  evaluate_knot_geometry(w.flow.basis, w.mesh.positions, geometry);
+  for (auto _ : state) w.stepper.assemble(geometry, w.mesh.positions, 1e-4);
+}
+BENCHMARK_CAPTURE(BM_WillmoreAssemble, fig7, bench::kFig7, 1)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(BM_WillmoreAssemble, fig7_2threads, bench::kFig7, 2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+
 void BM_WillmoreFactorize(benchmark::State& state, bench::SeedSize size) {
   WillmoreSetup w(size);
   std::vector<KnotGeometry> geometry;
