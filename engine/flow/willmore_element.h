@@ -27,19 +27,11 @@ class WillmoreElementMatrices {
     const std::size_t lo = static_cast<std::size_t>(a < b ? a : b), hi = static_cast<std::size_t>(a < b ? b : a);
     return lo * n_ - lo * (lo - 1) / 2 + (hi - lo);
   }
-  double mass(std::size_t ab) const { return upper_[ab]; }
-  double stiffness(std::size_t ab) const { return upper_[packed_ + ab]; }
-  /// Entry k of the coupling's symmetric 3x3 block (xx, xy, xz, yy, yz, zz).
-  double coupling(int k, std::size_t ab) const { return upper_[(2 + k) * packed_ + ab]; }
-  /// Entry (r, c) of the transport's 3x3 block (a, b).
-  double transport(int r, int c, int a, int b) const {
-    return transport_[static_cast<std::size_t>(3 * r + c) * full_ + static_cast<std::size_t>(a) * n_ + b];
-  }
-
-  /// The same storage as raw arrays, for the scatter loop (which, holding them in locals, need not
-  /// reload them after each store into the matrix): upper triangles, `packed_size()` entries
-  /// each, in the order mass, stiffness, coupling 0..5; transport blocks of n² entries,
-  /// `transport_stride()` apart.
+  /// The matrices as raw arrays, for the scatter loop (which, holding them in locals, need not
+  /// reload them after each store into the matrix). Upper triangles, `packed_size()` entries
+  /// each at packed_index(a, b), in the order mass, stiffness, then the coupling's six entries
+  /// (xx, xy, xz, yy, yz, zz); the transport block (r, c) starts (3r + c)·`transport_stride()`
+  /// on, with entry (a, b) at a·n + b.
   const double* upper_data() const { return upper_; }
   const double* transport_data() const { return transport_; }
   std::size_t packed_size() const { return packed_; }
