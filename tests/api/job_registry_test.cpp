@@ -90,6 +90,37 @@ TEST(JobRegistry, RunToSuccessLogsStateMetricsDone) {
   EXPECT_EQ(result.result->render(OutputFormat::Glb, SurfaceKind::Limit, 2), glb);  // memoised
 }
 
+/// A job run with RunSettings::threads = 2 (subflow serve --job-threads 2) succeeds with the
+/// energy of the one-thread run, to the solver's tolerance.
+TEST(JobRegistry, JobThreadsRunTheSameFlow) {
+  nlohmann::json vertices = nlohmann::json::array(), faces = nlohmann::json::array();
+  const int n = 6;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) vertices.push_back({i / double(n), j / double(n), 0.1 * ((i * 7 + j * 3) % 5) / 5.0});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i;
+      faces.push_back({a, a + 1, a + n + 2, a + n + 1});
+    }
+  const nlohmann::json job = {{"name", "bumpy"},
+                              {"mesh", {{"vertices", vertices}, {"faces", faces}}},
+                              {"flow", {{"type", "willmore"}, {"time_step", 1e-3}, {"max_steps", 5}}}};
+  double energy[2] = {0, 0};
+  for (int threads : {1, 2}) {
+    JobRegistry registry;
+    BasisCache cache(64u << 20);
+    const auto id = registry.submit(parse_job_text(job.dump()));
+    RunSettings settings;
+    settings.threads = threads;
+    run_job(registry, *registry.take_next(), cache, settings);
+    const auto status = *registry.status(*id);
+    ASSERT_EQ(status.at("state"), "succeeded") << status.dump();
+    energy[threads - 1] = status.at("last_metrics").at("willmore_energy");
+  }
+  EXPECT_GT(energy[0], 0);
+  EXPECT_NEAR(energy[0], energy[1], 1e-9 * energy[0]);
+}
+
 TEST(JobRegistry, BoundedFifoQueueRefusesWhenFullAndLosesNothing) {
   JobRegistry registry({2, std::chrono::seconds(60), 100});
   const auto a = registry.submit(small_job("a"));
