@@ -2,74 +2,88 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 
 namespace subflow {
 namespace {
 
-/// The scalars of one knot that the kernel needs.
-struct KnotScalars {
-  double dA, curvature;  // area weight, 2(H² − K)
-  double n[3];           // unit normal
-  double nn[6];          // n nᵀ: xx, xy, xz, yy, yz, zz
-};
+// Four doubles (GCC/Clang vector extension): one AVX register on x86-64-v3, two SSE2 ones on
+// the baseline. GCC warns that such values are passed differently with and without AVX; here
+// they never cross a call (the helpers are lambdas inlined into each clone).
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef double Lanes __attribute__((vector_size(32)));
 
-/// Row a, b ≥ a, of the packed matrices. Separate restrict-qualified outputs and a unit-stride
-/// loop, so that it vectorises.
-inline void symmetric_row(int count, const double* __restrict phi, const double* __restrict ps,
-                          const double* __restrict pt, double ma, double ga, double ha, const KnotScalars& k,
-                          double* __restrict mass, double* __restrict stiff, double* __restrict c0,
-                          double* __restrict c1, double* __restrict c2, double* __restrict c3,
-                          double* __restrict c4, double* __restrict c5) {
-  const double curvature = k.curvature, nn0 = k.nn[0], nn1 = k.nn[1], nn2 = k.nn[2], nn3 = k.nn[3], nn4 = k.nn[4],
-               nn5 = k.nn[5];
-  for (int j = 0; j < count; ++j) {
-    const double m = ma * phi[j], l = ga * ps[j] + ha * pt[j], c = curvature * m - l;
-    mass[j] += m;
-    stiff[j] += l;
-    c0[j] += c * nn0;
-    c1[j] += c * nn1;
-    c2[j] += c * nn2;
-    c3[j] += c * nn3;
-    c4[j] += c * nn4;
-    c5[j] += c * nn5;
-  }
+/// A cache-line-aligned pointer into `storage`, with room for `count` doubles after it.
+double* aligned(std::vector<double>& storage, std::size_t count) {
+  constexpr std::size_t kLine = 8;
+  if (storage.size() < count + kLine) storage.resize(count + kLine);
+  double* base = storage.data();
+  return base + (kLine - (reinterpret_cast<std::uintptr_t>(base) / sizeof(double)) % kLine) % kLine;
 }
 
-/// Row a of the nine transport blocks: (r, c) gains φ_a n_c w_r[b].
-inline void transport_row(int count, const double* __restrict w0, const double* __restrict w1,
-                          const double* __restrict w2, double f0, double f1, double f2, double* __restrict d0,
-                          double* __restrict d1, double* __restrict d2, double* __restrict d3,
-                          double* __restrict d4, double* __restrict d5, double* __restrict d6,
-                          double* __restrict d7, double* __restrict d8) {
-  for (int b = 0; b < count; ++b) {
-    d0[b] += f0 * w0[b];
-    d1[b] += f1 * w0[b];
-    d2[b] += f2 * w0[b];
-    d3[b] += f0 * w1[b];
-    d4[b] += f1 * w1[b];
-    d5[b] += f2 * w1[b];
-    d6[b] += f0 * w2[b];
-    d7[b] += f1 * w2[b];
-    d8[b] += f2 * w2[b];
-  }
-}
-
-/// One knot's share: gs, gt are dA G⁻¹(φ_s, φ_t), w the three rows n_s gs + n_t gt.
+/// The sums over the knots. Row a against four columns b at a time: the symmetric matrices for
+/// b ≥ a (packed rows), then the nine transport blocks for every b.
 __attribute__((target_clones("arch=x86-64-v3", "default")))
-void knot_kernel(int n, const double* phi, const double* ps, const double* pt, const double* gs, const double* gt,
-                 const double* w, const KnotScalars& k, std::size_t packed, double* upper, std::size_t full,
-                 double* transport) {
-  std::size_t row = 0;
+void sum_knots(int n, int width, int knots, const double* rows, const WillmoreKnotScalars* scalars, std::size_t packed,
+               double* upper, std::size_t stride, double* transport) {
+  // Lambdas, so that they are compiled for each clone's target (and pass Lanes in registers).
+  auto load = [](const double* p) {
+    Lanes v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  };
+  auto splat = [](double x) { return Lanes{x, x, x, x}; };
+  constexpr int kRows = 8;
+  const std::size_t per_knot = static_cast<std::size_t>(kRows) * width;
+  std::size_t row_start = 0;  // packed index of (a, a)
   for (int a = 0; a < n; ++a) {
-    double* r = upper + row;
-    symmetric_row(n - a, phi + a, ps + a, pt + a, k.dA * phi[a], gs[a], gt[a], k, r, r + packed, r + 2 * packed,
-                  r + 3 * packed, r + 4 * packed, r + 5 * packed, r + 6 * packed, r + 7 * packed);
-    row += static_cast<std::size_t>(n - a);
-  }
-  for (int a = 0; a < n; ++a) {
-    double* d = transport + static_cast<std::size_t>(a) * n;
-    transport_row(n, w, w + n, w + 2 * n, phi[a] * k.n[0], phi[a] * k.n[1], phi[a] * k.n[2], d, d + full,
-                  d + 2 * full, d + 3 * full, d + 4 * full, d + 5 * full, d + 6 * full, d + 7 * full, d + 8 * full);
+    for (int j = a / 4 * 4; j < n; j += 4) {
+      Lanes mass = {}, stiffness = {}, c0 = {}, c1 = {}, c2 = {}, c3 = {}, c4 = {}, c5 = {};
+      for (int q = 0; q < knots; ++q) {
+        const double* r = rows + q * per_knot;
+        const WillmoreKnotScalars& k = scalars[q];
+        const Lanes m = splat(k.dA * r[a]) * load(r + j);
+        const Lanes l = splat(r[3 * width + a]) * load(r + width + j) + splat(r[4 * width + a]) * load(r + 2 * width + j);
+        const Lanes c = splat(k.curvature) * m - l;
+        mass += m;
+        stiffness += l;
+        c0 += splat(k.nn[0]) * c;
+        c1 += splat(k.nn[1]) * c;
+        c2 += splat(k.nn[2]) * c;
+        c3 += splat(k.nn[3]) * c;
+        c4 += splat(k.nn[4]) * c;
+        c5 += splat(k.nn[5]) * c;
+      }
+      const Lanes* sums[8] = {&mass, &stiffness, &c0, &c1, &c2, &c3, &c4, &c5};
+      for (int t = 0; t < 4; ++t) {
+        const int b = j + t;
+        if (b < a || b >= n) continue;
+        const std::size_t ab = row_start + static_cast<std::size_t>(b - a);
+        for (int s = 0; s < 8; ++s) upper[s * packed + ab] = (*sums[s])[t];
+      }
+    }
+    row_start += static_cast<std::size_t>(n - a);
+    for (int j = 0; j < n; j += 4) {
+      Lanes d[9] = {};
+      for (int q = 0; q < knots; ++q) {
+        const double* r = rows + q * per_knot;
+        const WillmoreKnotScalars& k = scalars[q];
+        const double phi = r[a];
+        const Lanes f0 = splat(phi * k.n[0]), f1 = splat(phi * k.n[1]), f2 = splat(phi * k.n[2]);
+        const Lanes w0 = load(r + 5 * width + j), w1 = load(r + 6 * width + j), w2 = load(r + 7 * width + j);
+        d[0] += f0 * w0;
+        d[1] += f1 * w0;
+        d[2] += f2 * w0;
+        d[3] += f0 * w1;
+        d[4] += f1 * w1;
+        d[5] += f2 * w1;
+        d[6] += f0 * w2;
+        d[7] += f1 * w2;
+        d[8] += f2 * w2;
+      }
+      for (int t = 0; t < 4 && j + t < n; ++t)
+        for (int rc = 0; rc < 9; ++rc) transport[rc * stride + static_cast<std::size_t>(a) * n + j + t] = d[rc][t];
+    }
   }
 }
 
@@ -77,37 +91,47 @@ void knot_kernel(int n, const double* phi, const double* ps, const double* pt, c
 
 void WillmoreElementMatrices::reset(int n) {
   n_ = n;
+  width_ = (n + 3) / 4 * 4;
   packed_ = static_cast<std::size_t>(n) * (n + 1) / 2;
-  // The nine transport blocks are written in one loop; with n² entries apart (2 KB for n = 16)
-  // every other stream would sit a multiple of 4 KB from another, and the CPU would take loads
-  // and stores of different streams for the same address (4K aliasing). A cache line between
-  // them avoids it; so does one between the buffers below.
+  // The nine transport blocks n² entries apart (2 KB for n = 16) would put every other one a
+  // multiple of 4 KB from another, which the CPU's store forwarding takes for the same address
+  // (4K aliasing); a cache line between them avoids it.
   full_ = static_cast<std::size_t>(n) * n + 8;
-  constexpr std::size_t kLine = 8;  // doubles per cache line
-  auto lines = [](std::size_t count) { return (count + kLine - 1) / kLine * kLine + kLine; };
-  const std::size_t upper = lines(8 * packed_), transport = lines(9 * full_), gradient = lines(n);
-  storage_.resize(upper + transport + 2 * gradient + lines(3 * static_cast<std::size_t>(n)) + kLine);
-  double* base = storage_.data();
-  base += (kLine - (reinterpret_cast<std::uintptr_t>(base) / sizeof(double)) % kLine) % kLine;
-  upper_ = base;
-  transport_ = upper_ + upper;
-  gs_ = transport_ + transport;
-  gt_ = gs_ + gradient;
-  w_ = gt_ + gradient;
-  std::fill(upper_, upper_ + 8 * packed_, 0.0);
-  std::fill(transport_, transport_ + 9 * full_, 0.0);
+  upper_ = aligned(upper_storage_, 8 * packed_);
+  transport_ = aligned(transport_storage_, 9 * full_);
+  knots_.clear();
 }
 
 void WillmoreElementMatrices::add_knot(const KnotGeometry& G, const double* phi, const double* ps, const double* pt) {
-  scaled_metric_gradients(G, ps, pt, n_, gs_, gt_);
-  for (int r = 0; r < 3; ++r)
-    for (int b = 0; b < n_; ++b) w_[r * n_ + b] = G.ns[r] * gs_[b] + G.nt[r] * gt_[b];
+  const std::size_t width = static_cast<std::size_t>(width_), per_knot = kRows * width;
+  const std::size_t first = knots_.size() * per_knot;
+  if (rows_.size() < first + per_knot) rows_.resize(first + per_knot);
+  double* r = rows_.data() + first;
+  // One pass fills all eight rows (a loop that only copied would become a memmove call per row,
+  // costly at these lengths): gs, gt = dA G⁻¹(φ_s, φ_t) and w_c = ⟨∇n_c, ∇φ⟩ dA.
+  const double s11 = G.dA * G.inv11, s12 = G.dA * G.inv12, s22 = G.dA * G.inv22;
+  for (int b = 0; b < n_; ++b) {
+    const double gs = s11 * ps[b] + s12 * pt[b], gt = s12 * ps[b] + s22 * pt[b];
+    r[b] = phi[b];
+    r[width + b] = ps[b];
+    r[2 * width + b] = pt[b];
+    r[3 * width + b] = gs;
+    r[4 * width + b] = gt;
+    r[5 * width + b] = G.ns[0] * gs + G.nt[0] * gt;
+    r[6 * width + b] = G.ns[1] * gs + G.nt[1] * gt;
+    r[7 * width + b] = G.ns[2] * gs + G.nt[2] * gt;
+  }
+  for (int row = 0; row < kRows; ++row)  // the padding lanes, read by the last group of four
+    for (std::size_t b = static_cast<std::size_t>(n_); b < width; ++b) r[row * width + b] = 0.0;
   const Eigen::Vector3d& n = G.n;
-  const KnotScalars k{G.dA,
-                      2 * (G.H * G.H - G.K),
-                      {n.x(), n.y(), n.z()},
-                      {n.x() * n.x(), n.x() * n.y(), n.x() * n.z(), n.y() * n.y(), n.y() * n.z(), n.z() * n.z()}};
-  knot_kernel(n_, phi, ps, pt, gs_, gt_, w_, k, packed_, upper_, full_, transport_);
+  knots_.push_back({G.dA,
+                    2 * (G.H * G.H - G.K),
+                    {n.x(), n.y(), n.z()},
+                    {n.x() * n.x(), n.x() * n.y(), n.x() * n.z(), n.y() * n.y(), n.y() * n.z(), n.z() * n.z()}});
+}
+
+void WillmoreElementMatrices::finish() {
+  sum_knots(n_, width_, static_cast<int>(knots_.size()), rows_.data(), knots_.data(), packed_, upper_, full_, transport_);
 }
 
 }  // namespace subflow

@@ -1,12 +1,15 @@
 #pragma once
-// The element matrices of the Willmore block system (willmore_flow.h), accumulated knot by
-// knot over one element's support of n basis functions:
+// The element matrices of the Willmore block system (willmore_flow.h) over one element's
+// support of n basis functions and its knots:
 //   mass       ∫ φ_a φ_b dA                      (symmetric: upper triangle, packed by rows)
 //   stiffness  ∫ ⟨∇φ_a, ∇φ_b⟩ dA                 (packed)
 //   coupling   ∫ (2(H² − K) φ_a φ_b − ⟨∇φ_a, ∇φ_b⟩) n nᵀ dA, its six distinct entries (packed)
 //   transport  ∫ φ_a ⟨∇n, ∇φ_b⟩ nᵀ dA, nine full n×n blocks (not symmetric)
-// This is most of the work of a Willmore step. The knot kernel is built twice, for x86-64-v3
-// (AVX2 + FMA) and the baseline, and picked at load time for the CPU that runs it.
+// This is most of the work of a Willmore step. add_knot() only records each knot's values;
+// finish() sums over the knots with the sums of four entries at a time held in registers, so
+// that the seventeen matrices are written once instead of read and written at every knot.
+// That kernel is built twice, for x86-64-v3 (AVX2 + FMA) and the baseline, and picked at load
+// time for the CPU that runs it.
 
 #include <cstddef>
 #include <vector>
@@ -15,12 +18,19 @@
 
 namespace subflow {
 
+/// Per knot of an element: area weight, 2(H² − K), the normal and n nᵀ (xx, xy, xz, yy, yz, zz).
+struct WillmoreKnotScalars {
+  double dA, curvature, n[3], nn[6];
+};
+
 class WillmoreElementMatrices {
  public:
-  /// Zeroes the matrices for a support of n functions.
+  /// Starts the matrices of a support of n functions (no knots yet).
   void reset(int n);
-  /// Adds the share of one knot; phi, ps, pt: the support's values and derivatives there.
+  /// Adds one knot; phi, ps, pt: the support's values and derivatives there.
   void add_knot(const KnotGeometry& G, const double* phi, const double* ps, const double* pt);
+  /// Sums the knots added since reset() into the matrices (read them only after this).
+  void finish();
 
   /// Index of (a, b) in the packed upper triangles (either order).
   std::size_t packed_index(int a, int b) const {
@@ -38,12 +48,14 @@ class WillmoreElementMatrices {
   std::size_t transport_stride() const { return full_; }  // entries from one transport block to the next
 
  private:
-  int n_ = 0;
+  static constexpr int kRows = 8;  // per knot: φ, φ_s, φ_t, gs, gt, w0, w1, w2 (see add_knot)
+
+  int n_ = 0, width_ = 0;  // support size; rows padded with zeros to a multiple of 4
   std::size_t packed_ = 0, full_ = 0;
-  // One buffer, cache-line aligned, laid out by reset() so that the streams a knot reads and
-  // writes are not a multiple of 4 KB apart (the layout, not malloc, decides the speed).
-  std::vector<double> storage_;
-  double *upper_ = nullptr, *transport_ = nullptr, *gs_ = nullptr, *gt_ = nullptr, *w_ = nullptr;
+  std::vector<double> upper_storage_, transport_storage_;
+  double *upper_ = nullptr, *transport_ = nullptr;
+  std::vector<WillmoreKnotScalars> knots_;
+  std::vector<double> rows_;  // kRows rows of width_ per knot
 };
 
 }  // namespace subflow

@@ -156,6 +156,7 @@ void WillmoreStepper::assemble_elements(const std::vector<int>& elements, const 
       element.add_knot(geometry[q], phi, table_.basis(q, e, kDs), table_.basis(q, e, kDt));
       for (int a = 0; a < n; ++a) normal_[s[a]] += (phi[a] * geometry[q].dA) * geometry[q].n;
     }
+    element.finish();
     const int* k = p.scatter.data() + p.scatter_first[e];
     const double* const upper = element.upper_data();
     const double* const transport = element.transport_data();
