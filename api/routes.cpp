@@ -356,6 +356,7 @@ Response ApiService::info() const {
                      {"version", settings_.version},
                      {"api_version", "v1"},
                      {"workers", settings_.workers},
+                     {"job_threads", settings_.job_threads},
                      {"flows", flows},
                      {"formats", {"glb", "gltf", "obj"}},
                      {"auth_required", !settings_.api_key.empty()},

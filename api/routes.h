@@ -18,6 +18,7 @@ namespace subflow {
 struct ServiceSettings {
   std::string version = "0.0.0";
   std::size_t workers = 2;
+  std::size_t job_threads = 1;  // threads of each job's per-step loops (reported by /v1/info)
   std::size_t max_body_bytes = 16u << 20;
   std::chrono::seconds job_time_limit{0};  // 0: none (reported by /v1/info)
   std::string api_key;                     // non-empty: every /v1 call needs "Authorization: Bearer KEY"

@@ -229,6 +229,7 @@ paths:
                   version: { type: string }
                   api_version: { const: v1 }
                   workers: { type: integer }
+                  job_threads: { type: integer, description: "Threads each job's knot geometry and assembly use (subflow serve --job-threads)." }
                   flows: { type: array, items: { enum: [none, mean_curvature, willmore] } }
                   formats: { type: array, items: { enum: [glb, gltf, obj] } }
                   auth_required: { type: boolean }

@@ -82,6 +82,7 @@ struct HttpServer::Impl {
     ServiceSettings s;
     s.version = version;
     s.workers = c.workers;
+    s.job_threads = c.job_threads;
     s.max_body_bytes = c.max_body_bytes;
     s.job_time_limit = c.job_time_limit;
     s.api_key = c.api_key;

@@ -196,6 +196,7 @@ TEST(Routes, OperationsEndpoints) {
   EXPECT_EQ(s.call("GET", "/readyz").status, 200);
   const json info = body_of(s.call("GET", "/v1/info"));
   EXPECT_EQ(info.at("workers"), 2);
+  EXPECT_EQ(info.at("job_threads"), 1);
   EXPECT_EQ(info.at("limits").at("queue_capacity"), 2);
   EXPECT_NE(std::find(info.at("flows").begin(), info.at("flows").end(), "mean_curvature"), info.at("flows").end());
   EXPECT_EQ(s.call("GET", "/v1/schemas/job").body, "{}");
