@@ -13,6 +13,9 @@ namespace {
 #pragma GCC diagnostic ignored "-Wpsabi"
 typedef double Lanes __attribute__((vector_size(32)));
 
+/// The rows add_knot() records per knot, each `width` long (WillmoreElementMatrices::kRows).
+enum KnotRow : int { kPhi, kPhiS, kPhiT, kGradS, kGradT, kW0, kW1, kW2, kKnotRows };
+
 /// A cache-line-aligned pointer into `storage`, with room for `count` doubles after it.
 double* aligned(std::vector<double>& storage, std::size_t count) {
   constexpr std::size_t kLine = 8;
@@ -33,8 +36,8 @@ void sum_knots(int n, int width, int knots, const double* rows, const WillmoreKn
     return v;
   };
   auto splat = [](double x) { return Lanes{x, x, x, x}; };
-  constexpr int kRows = 8;
-  const std::size_t per_knot = static_cast<std::size_t>(kRows) * width;
+  const std::size_t per_knot = static_cast<std::size_t>(kKnotRows) * width;
+  auto row = [&](const double* r, KnotRow which) { return r + static_cast<std::size_t>(which) * width; };
   std::size_t row_start = 0;  // packed index of (a, a)
   for (int a = 0; a < n; ++a) {
     for (int j = a / 4 * 4; j < n; j += 4) {
@@ -43,7 +46,7 @@ void sum_knots(int n, int width, int knots, const double* rows, const WillmoreKn
         const double* r = rows + q * per_knot;
         const WillmoreKnotScalars& k = scalars[q];
         const Lanes m = splat(k.dA * r[a]) * load(r + j);
-        const Lanes l = splat(r[3 * width + a]) * load(r + width + j) + splat(r[4 * width + a]) * load(r + 2 * width + j);
+        const Lanes l = splat(row(r, kGradS)[a]) * load(row(r, kPhiS) + j) + splat(row(r, kGradT)[a]) * load(row(r, kPhiT) + j);
         const Lanes c = splat(k.curvature) * m - l;
         mass += m;
         stiffness += l;
@@ -70,7 +73,7 @@ void sum_knots(int n, int width, int knots, const double* rows, const WillmoreKn
         const WillmoreKnotScalars& k = scalars[q];
         const double phi = r[a];
         const Lanes f0 = splat(phi * k.n[0]), f1 = splat(phi * k.n[1]), f2 = splat(phi * k.n[2]);
-        const Lanes w0 = load(r + 5 * width + j), w1 = load(r + 6 * width + j), w2 = load(r + 7 * width + j);
+        const Lanes w0 = load(row(r, kW0) + j), w1 = load(row(r, kW1) + j), w2 = load(row(r, kW2) + j);
         d[0] += f0 * w0;
         d[1] += f1 * w0;
         d[2] += f2 * w0;
@@ -110,19 +113,21 @@ void WillmoreElementMatrices::add_knot(const KnotGeometry& G, const double* phi,
   // One pass fills all eight rows (a loop that only copied would become a memmove call per row,
   // costly at these lengths): gs, gt = dA G⁻¹(φ_s, φ_t) and w_c = ⟨∇n_c, ∇φ⟩ dA.
   const double s11 = G.dA * G.inv11, s12 = G.dA * G.inv12, s22 = G.dA * G.inv22;
+  double *value = r + kPhi * width, *ds = r + kPhiS * width, *dt = r + kPhiT * width, *grad_s = r + kGradS * width,
+         *grad_t = r + kGradT * width, *w0 = r + kW0 * width, *w1 = r + kW1 * width, *w2 = r + kW2 * width;
   for (int b = 0; b < n_; ++b) {
     const double gs = s11 * ps[b] + s12 * pt[b], gt = s12 * ps[b] + s22 * pt[b];
-    r[b] = phi[b];
-    r[width + b] = ps[b];
-    r[2 * width + b] = pt[b];
-    r[3 * width + b] = gs;
-    r[4 * width + b] = gt;
-    r[5 * width + b] = G.ns[0] * gs + G.nt[0] * gt;
-    r[6 * width + b] = G.ns[1] * gs + G.nt[1] * gt;
-    r[7 * width + b] = G.ns[2] * gs + G.nt[2] * gt;
+    value[b] = phi[b];
+    ds[b] = ps[b];
+    dt[b] = pt[b];
+    grad_s[b] = gs;
+    grad_t[b] = gt;
+    w0[b] = G.ns[0] * gs + G.nt[0] * gt;
+    w1[b] = G.ns[1] * gs + G.nt[1] * gt;
+    w2[b] = G.ns[2] * gs + G.nt[2] * gt;
   }
-  for (int row = 0; row < kRows; ++row)  // the padding lanes, read by the last group of four
-    for (std::size_t b = static_cast<std::size_t>(n_); b < width; ++b) r[row * width + b] = 0.0;
+  for (int k = 0; k < kKnotRows; ++k)  // the padding lanes, read by the last group of four
+    for (std::size_t b = static_cast<std::size_t>(n_); b < width; ++b) r[k * width + b] = 0.0;
   const Eigen::Vector3d& n = G.n;
   knots_.push_back({G.dA,
                     2 * (G.H * G.H - G.K),
@@ -131,6 +136,7 @@ void WillmoreElementMatrices::add_knot(const KnotGeometry& G, const double* phi,
 }
 
 void WillmoreElementMatrices::finish() {
+  static_assert(kRows == kKnotRows);
   sum_knots(n_, width_, static_cast<int>(knots_.size()), rows_.data(), knots_.data(), packed_, upper_, full_, transport_);
 }
 
