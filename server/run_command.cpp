@@ -35,7 +35,7 @@ constexpr std::string_view kUsage =
     "                 last row = the result re-evaluated one quadrature level finer)\n"
     "  --level N      limit tessellation depth 0..6 (default: the job's output.level)\n"
     "  --surface S    limit (the exact limit surface) or control (the control mesh)\n"
-    "  --threads N    threads for the knot geometry and Willmore assembly of each step\n"
+    "  --threads N    threads for the knot geometry and assembly of each step\n"
     "                 (default: the machine's cores; the linear solves use one)\n";
 
 struct RunArguments {

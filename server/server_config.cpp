@@ -13,7 +13,7 @@ constexpr std::string_view kUsage =
     "  --host H              address to bind (127.0.0.1; 0.0.0.0 in the container)\n"
     "  --port N              TCP port (8080); 0 picks a free port and logs it\n"
     "  --workers N           jobs running at once (2)\n"
-    "  --job-threads N       threads each job's knot geometry and Willmore assembly use (1: with\n"
+    "  --job-threads N       threads each job's knot geometry and assembly use (1: with\n"
     "                        --workers 2 on two cores every core is busy already)\n"
     "  --queue-capacity N    jobs waiting beyond the running ones (16); more get 503 + Retry-After\n"
     "  --cache-bytes B       basis cache limit (512M; k/M/G suffixes)\n"

@@ -22,7 +22,7 @@ struct ServerConfig {
   std::string host = "127.0.0.1";           // --host; the container uses 0.0.0.0
   unsigned short port = 8080;               // --port; 0 = an ephemeral port (logged)
   std::size_t workers = 2;                  // --workers: jobs running at once
-  std::size_t job_threads = 1;              // --job-threads: threads one job's assembly may use
+  std::size_t job_threads = 1;              // --job-threads: threads of one job's geometry and assembly
   std::size_t queue_capacity = 16;          // --queue-capacity: queued jobs beyond the running ones
   std::size_t cache_bytes = 512u << 20;     // --cache-bytes: basis cache byte limit (k/M/G suffixes)
   std::size_t max_body_bytes = 16u << 20;   // --max-body-bytes: larger requests get 413

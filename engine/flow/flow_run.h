@@ -57,7 +57,7 @@ struct FlowContext {
   std::optional<std::chrono::steady_clock::time_point> deadline;
   /// Supplies the per-topology objects for level k (e.g. from a BasisCache); built locally if unset.
   std::function<std::shared_ptr<const FlowTopology>(const Topology&, int k)> topology_provider;
-  /// Threads the run may use for its per-step loops (knot geometry, Willmore assembly). The
+  /// Threads the run may use for its per-step loops (knot geometry, assembly). The
   /// results equal those of one thread to rounding; the linear solves stay on one thread.
   int threads = 1;
 };
