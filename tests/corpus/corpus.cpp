@@ -514,4 +514,18 @@ ControlMesh by_name(const std::string& name) {
   throw std::out_of_range("corpus: no mesh named \"" + name + "\"");
 }
 
+ControlMesh with_shifted_copy(const ControlMesh& m, double dx) {
+  ControlMesh two = m;
+  two.curves.clear();
+  const int V = m.num_vertices();
+  two.positions.conservativeResize(2 * V, 3);
+  two.positions.bottomRows(V) = m.positions;
+  two.positions.bottomRows(V).col(0).array() += dx;
+  for (Face copy : m.faces) {
+    for (int i = 0; i < copy.size(); ++i) copy.v[i] += V;
+    two.faces.push_back(copy);
+  }
+  return two;
+}
+
 }  // namespace subflow::corpus

@@ -50,6 +50,10 @@ double catenoid_area(double R, double h);
 /// last `around` vertices.
 ControlMesh polar_disk(int around, int rings, double rho);
 
+/// Two disjoint components: m and a copy of its vertices and faces moved by (dx, 0, 0), the
+/// copy's vertices numbered after m's (curves are not copied).
+ControlMesh with_shifted_copy(const ControlMesh& m, double dx);
+
 /// A mesh of the corpus by name; throws std::out_of_range if none has it.
 ControlMesh by_name(const std::string& name);
 

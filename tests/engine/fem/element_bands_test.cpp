@@ -47,17 +47,7 @@ TEST(ElementBands, EveryElementOnceAndBandsShareNoVertex) {
 }
 
 TEST(ElementBands, ComponentsAndMoreThreadsThanElements) {
-  ControlMesh two = corpus::polar_disk(12, 3, 1.0);
-  const int V = two.num_vertices();
-  const std::size_t F = two.faces.size();
-  two.positions.conservativeResize(2 * V, 3);
-  two.positions.bottomRows(V) = two.positions.topRows(V);
-  two.positions.bottomRows(V).col(0).array() += 3.0;
-  for (std::size_t f = 0; f < F; ++f) {
-    Face copy = two.faces[f];
-    for (int i = 0; i < copy.size(); ++i) copy.v[i] += V;
-    two.faces.push_back(copy);
-  }
+  const ControlMesh two = corpus::with_shifted_copy(corpus::polar_disk(12, 3, 1.0), 3.0);
   const BasisTable table = build_basis_table(build_topology(two), 1);
   expect_valid(table, element_bands(table, 2), 2);
   const BasisTable tiny = build_basis_table(build_topology(corpus::polar_disk(3, 1, 1.0)), 1);

@@ -255,18 +255,9 @@ TEST(WillmoreFlow, ThreadedAssemblyGivesTheSameSystemAndFlow) {
     EXPECT_LT((one.rhs() - three.rhs()).cwiseAbs().maxCoeff(), 1e-14 * one.rhs().cwiseAbs().maxCoeff());
   }
   // Two components (a disk and a shifted copy): the bands follow each in turn.
-  ControlMesh two = corpus::polar_disk(16, 4, 1.0);
-  const int V = two.num_vertices();
-  const std::size_t F = two.faces.size();
-  two.positions.conservativeResize(2 * V, 3);
-  two.positions.bottomRows(V) = two.positions.topRows(V);
-  two.positions.bottomRows(V).col(0).array() += 3.0;
-  two.positions.bottomRows(V).col(2).array() += 0.2 * two.positions.topRows(V).col(0).array().square();
-  for (std::size_t f = 0; f < F; ++f) {
-    Face copy = two.faces[f];
-    for (int i = 0; i < copy.size(); ++i) copy.v[i] += V;
-    two.faces.push_back(copy);
-  }
+  ControlMesh two = corpus::with_shifted_copy(corpus::polar_disk(16, 4, 1.0), 3.0);
+  const int V = two.num_vertices() / 2;
+  two.positions.bottomRows(V).col(2).array() += 0.2 * two.positions.topRows(V).col(0).array().square();  // bent
   const Topology t2 = build_topology(two);
   const FlowTopology ft2 = build_flow_topology(t2, 1);
   const WillmorePattern pattern2 = build_willmore_pattern(t2, ft2.basis, surface_pieces(t2), {});
