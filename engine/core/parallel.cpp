@@ -1,8 +1,8 @@
 #include "engine/core/parallel.h"
 
 #include <exception>
-#include <numeric>
 #include <thread>
+#include <vector>
 
 namespace subflow {
 
@@ -27,22 +27,6 @@ void run_chunks(int chunks, const std::function<void(int chunk)>& work) {
   }  // joins
   for (const std::exception_ptr& e : errors)
     if (e) std::rethrow_exception(e);
-}
-
-std::vector<int> balanced_bounds(std::span<const double> cost, int parts) {
-  if (parts < 1) parts = 1;
-  const int n = static_cast<int>(cost.size());
-  const double total = std::accumulate(cost.begin(), cost.end(), 0.0);
-  std::vector<int> bounds(static_cast<std::size_t>(parts) + 1, n);
-  bounds[0] = 0;
-  double sum = 0;
-  int i = 0;
-  for (int c = 1; c < parts; ++c) {
-    const double target = total * c / parts;
-    while (i < n && sum + 0.5 * cost[static_cast<std::size_t>(i)] < target) sum += cost[static_cast<std::size_t>(i++)];
-    bounds[static_cast<std::size_t>(c)] = i;
-  }
-  return bounds;
 }
 
 }  // namespace subflow

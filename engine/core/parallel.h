@@ -1,13 +1,11 @@
 #pragma once
-// Fork–join over a few contiguous chunks of work, for the per-step loops of a flow (knot
-// geometry, Willmore assembly) on the cores a job is given (FlowContext::threads). Chunk 0 runs
+// Fork–join over a few chunks of work, for the per-step loops of a flow (knot geometry,
+// assembly) on the cores a job is given (FlowContext::threads). Chunk 0 runs
 // on the calling thread and the others on threads of their own, started per call: a step does
 // milliseconds of work per chunk, so starting a thread (tens of microseconds) is cheap beside
 // it, and no pool outlives the call.
 
 #include <functional>
-#include <span>
-#include <vector>
 
 namespace subflow {
 
@@ -15,9 +13,5 @@ namespace subflow {
 /// rethrows the exception of the lowest-numbered one, so the error is the one a serial loop
 /// would have met first.
 void run_chunks(int chunks, const std::function<void(int chunk)>& work);
-
-/// Bounds b_0 = 0 ≤ b_1 ≤ … ≤ b_parts = cost.size() that split the items into `parts`
-/// contiguous ranges [b_c, b_{c+1}) of about equal total cost.
-std::vector<int> balanced_bounds(std::span<const double> cost, int parts);
 
 }  // namespace subflow

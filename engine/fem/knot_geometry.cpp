@@ -63,11 +63,11 @@ void evaluate_knot_geometry(const BasisTable& table, const Points& X, std::vecto
     evaluate_elements(table, X, 0, table.num_elements, out);
     return;
   }
-  std::vector<double> cost(static_cast<std::size_t>(table.num_elements));
-  for (int e = 0; e < table.num_elements; ++e)
-    cost[e] = static_cast<double>(table.knot_first[e + 1] - table.knot_first[e]) * table.support_size(e);
-  const std::vector<int> bounds = balanced_bounds(cost, threads);
-  run_chunks(threads, [&](int c) { evaluate_elements(table, X, bounds[c], bounds[c + 1], out); });
+  // Equal numbers of elements: every element has the same knots, and supports differ little.
+  const long elements = table.num_elements;
+  run_chunks(threads, [&](int c) {
+    evaluate_elements(table, X, static_cast<int>(elements * c / threads), static_cast<int>(elements * (c + 1) / threads), out);
+  });
 }
 
 }  // namespace subflow

@@ -13,7 +13,7 @@ namespace {
 #pragma GCC diagnostic ignored "-Wpsabi"
 typedef double Lanes __attribute__((vector_size(32)));
 
-/// The rows add_knot() records per knot, each `width` long (WillmoreElementMatrices::kRows).
+/// The rows add_knot() records per knot, each `width` long.
 enum KnotRow : int { kPhi, kPhiS, kPhiT, kGradS, kGradT, kW0, kW1, kW2, kKnotRows };
 
 /// A cache-line-aligned pointer into `storage`, with room for `count` doubles after it.
@@ -106,7 +106,7 @@ void WillmoreElementMatrices::reset(int n) {
 }
 
 void WillmoreElementMatrices::add_knot(const KnotGeometry& G, const double* phi, const double* ps, const double* pt) {
-  const std::size_t width = static_cast<std::size_t>(width_), per_knot = kRows * width;
+  const std::size_t width = static_cast<std::size_t>(width_), per_knot = kKnotRows * width;
   const std::size_t first = knots_.size() * per_knot;
   if (rows_.size() < first + per_knot) rows_.resize(first + per_knot);
   double* r = rows_.data() + first;
@@ -136,7 +136,6 @@ void WillmoreElementMatrices::add_knot(const KnotGeometry& G, const double* phi,
 }
 
 void WillmoreElementMatrices::finish() {
-  static_assert(kRows == kKnotRows);
   sum_knots(n_, width_, static_cast<int>(knots_.size()), rows_.data(), knots_.data(), packed_, upper_, full_, transport_);
 }
 

@@ -48,14 +48,12 @@ class WillmoreElementMatrices {
   std::size_t transport_stride() const { return full_; }  // entries from one transport block to the next
 
  private:
-  static constexpr int kRows = 8;  // per knot: φ, φ_s, φ_t, gs, gt, w0, w1, w2 (see add_knot)
-
   int n_ = 0, width_ = 0;  // support size; rows padded with zeros to a multiple of 4
   std::size_t packed_ = 0, full_ = 0;
   std::vector<double> upper_storage_, transport_storage_;
   double *upper_ = nullptr, *transport_ = nullptr;
   std::vector<WillmoreKnotScalars> knots_;
-  std::vector<double> rows_;  // kRows rows of width_ per knot
+  std::vector<double> rows_;  // per knot: rows φ, φ_s, φ_t, gs, gt, w0, w1, w2 of width_ (add_knot)
 };
 
 }  // namespace subflow

@@ -1,5 +1,5 @@
-// Fork–join chunks (engine/core/parallel.h): every chunk runs once, the first failing chunk's
-// error is the one reported, and cost-balanced bounds cover the items in order.
+// Fork–join chunks (engine/core/parallel.h): every chunk runs once, on the caller for chunk 0,
+// and the first failing chunk's error is the one reported.
 #include "engine/core/parallel.h"
 
 #include <gtest/gtest.h>
@@ -40,21 +40,6 @@ TEST(RunChunks, RethrowsTheLowestFailingChunkAfterAllHaveRun) {
     EXPECT_STREQ(e.what(), "chunk 1");
   }
   EXPECT_EQ(finished.load(), 4);
-}
-
-TEST(BalancedBounds, SplitsContiguousRangesOfAboutEqualCost) {
-  const std::vector<double> cost{1, 1, 1, 1, 4};
-  EXPECT_EQ(balanced_bounds(cost, 2), (std::vector<int>{0, 4, 5}));
-  EXPECT_EQ(balanced_bounds(cost, 1), (std::vector<int>{0, 5}));
-  const std::vector<double> even(10, 2.0);
-  EXPECT_EQ(balanced_bounds(even, 3), (std::vector<int>{0, 3, 7, 10}));
-  // More parts than items: empty ranges, still ordered and complete.
-  const std::vector<int> b = balanced_bounds(std::vector<double>{5, 5}, 4);
-  ASSERT_EQ(b.size(), 5u);
-  EXPECT_EQ(b.front(), 0);
-  EXPECT_EQ(b.back(), 2);
-  for (std::size_t i = 1; i < b.size(); ++i) EXPECT_LE(b[i - 1], b[i]);
-  EXPECT_EQ(balanced_bounds(std::vector<double>{}, 3), (std::vector<int>{0, 0, 0, 0}));
 }
 
 }  // namespace
