@@ -91,7 +91,7 @@ TEST(JobRegistry, RunToSuccessLogsStateMetricsDone) {
 }
 
 /// A job run with RunSettings::threads = 2 (subflow serve --job-threads 2) succeeds with the
-/// energy of the one-thread run, to the solver's tolerance.
+/// energy of the one-thread run, to what the linear solver's tolerance leaves.
 TEST(JobRegistry, JobThreadsRunTheSameFlow) {
   nlohmann::json vertices = nlohmann::json::array(), faces = nlohmann::json::array();
   const int n = 6;
@@ -118,7 +118,9 @@ TEST(JobRegistry, JobThreadsRunTheSameFlow) {
     energy[threads - 1] = status.at("last_metrics").at("willmore_energy");
   }
   EXPECT_GT(energy[0], 0);
-  EXPECT_NEAR(energy[0], energy[1], 1e-9 * energy[0]);
+  // The runs differ only in rounding and in when the kept-factor solver refactors (it decides
+  // by measured time), each solve to a residual of 1e-10: measured 1.6e-9 apart under ASan.
+  EXPECT_NEAR(energy[0], energy[1], 1e-8 * energy[0]);
 }
 
 TEST(JobRegistry, BoundedFifoQueueRefusesWhenFullAndLosesNothing) {
