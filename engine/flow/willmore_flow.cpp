@@ -108,6 +108,8 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
   for (int e = 0; e < table.num_elements; ++e)
     for (int a = table.support_first[e]; a < table.support_first[e + 1]; ++a)
       p.y_of_support[a] = y_block(table.support[a], p.pieces.face_piece[e]);
+  p.edges.reserve(t.num_edges());
+  for (int e = 0; e < t.num_edges(); ++e) p.edges.push_back(t.edge_vertices(e));
   return p;
 }
 
@@ -224,6 +226,7 @@ SolveReport WillmoreStepper::solve(Points& X) {
   } else {
     previous_ = solution_;
   }
+  if (multigrid_) return solve_by_multigrid(X);
   // The stale factors precondition through the rotations that take each vertex's normal at
   // the last factorisation to its normal now: most of what changes in the system while the
   // surface bends is its normal directions turning (n nᵀ in B and C, ∇n in D).
@@ -239,8 +242,10 @@ SolveReport WillmoreStepper::solve(Points& X) {
   StaleLuReport lu;
   try {
     lu = solver_.solve(A_, rhs_, solution_);
-  } catch (const CapacityError& e) {
-    throw InvalidInputError("/mesh", std::string("the mesh is too large for the Willmore flow: ") + e.what());
+  } catch (const CapacityError&) {
+    // LU factors beyond the memory limit (the seed's Fig. 7 size): multigrid from now on.
+    multigrid_ = std::make_unique<MultigridSolver>(multigrid_nodes());
+    return solve_by_multigrid(X);
   } catch (const NumericalError&) {
     if (shifted_) throw;
     // Some control meshes have linearly dependent limit bases (the cube: the alternating sign
@@ -255,9 +260,33 @@ SolveReport WillmoreStepper::solve(Points& X) {
   if (lu.factorized) factored_normal_ = normal_;
   report.iterations = lu.iterations;
   report.residual = lu.residual;
+  write_positions(X);
+  return report;
+}
+
+void WillmoreStepper::write_positions(Points& X) const {
   if (!solution_.allFinite()) throw NumericalError("the Willmore step produced non-finite values");
   for (int v = 0; v < static_cast<int>(pattern_.x_block.size()); ++v)
     if (pattern_.x_block[v] >= 0) X.row(v) = solution_.segment<3>(3 * pattern_.x_block[v]).transpose();
+}
+
+MultigridNodes WillmoreStepper::multigrid_nodes() const {
+  MultigridNodes nodes;
+  nodes.num_nodes = table_.num_control;
+  nodes.block_node = block_vertex_;
+  nodes.block_is_position.assign(pattern_.num_blocks, 0);
+  for (int b : pattern_.x_block)
+    if (b >= 0) nodes.block_is_position[b] = 1;
+  nodes.edges = pattern_.edges;
+  return nodes;
+}
+
+SolveReport WillmoreStepper::solve_by_multigrid(Points& X) {
+  const MultigridReport mg = multigrid_->solve(A_, rhs_, solution_);
+  SolveReport report;
+  report.iterations = mg.iterations;
+  report.residual = mg.residual;
+  write_positions(X);
   return report;
 }
 

@@ -30,9 +30,13 @@
 // plain GMRES; incomplete-LU preconditioned BiCGSTAB and GMRES stalled or needed 50–100
 // iterations on this indefinite system beyond small meshes. Treating D explicitly, with 𝐇 of
 // the last step, saves a third of the assembly but is unstable: tangential control-point
-// motion feeds back into the discrete H at a rate of order τ/h⁴.)
+// motion feeds back into the discrete H at a rate of order τ/h⁴.) Systems whose LU factors
+// would exceed the solver's memory limit (the seed's Fig. 7 size: 13 GB) are solved by
+// multigrid-preconditioned GMRES instead (multigrid_solver.h).
 
 #include <Eigen/SparseCore>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "engine/fem/basis_table.h"
@@ -41,6 +45,7 @@
 #include "engine/flow/mean_curvature_flow.h"
 #include "engine/flow/pieces.h"
 #include "engine/flow/willmore_element.h"
+#include "engine/solvers/multigrid_solver.h"
 #include "engine/solvers/stale_lu_solver.h"
 
 namespace subflow {
@@ -62,6 +67,7 @@ struct WillmorePattern {
   /// within the scalar rows of a's block rows, or -1.
   std::vector<std::size_t> scatter_first;
   std::vector<int> scatter;
+  std::vector<std::pair<int, int>> edges;  // the control mesh's edges (the multigrid's aggregation graph)
 };
 
 WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& table, Pieces pieces,
@@ -76,7 +82,7 @@ class WillmoreStepper {
   void set_threads(int threads);
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
-  /// \throws InvalidInputError at /mesh if the system is too large for the direct solver.
+  /// \throws NumericalError if the system cannot be solved to the tolerance.
   SolveReport solve(Points& X);
 
   /// The assembled block system (for benchmarks and tests of the solver).
@@ -84,6 +90,8 @@ class WillmoreStepper {
   const Eigen::VectorXd& rhs() const { return rhs_; }
   /// Fresh LU factorisations so far (the other steps refined stale factors).
   int factorizations() const { return solver_.factorizations(); }
+  /// True once the system has been found too large for LU and is solved by multigrid.
+  bool uses_multigrid() const { return multigrid_ != nullptr; }
 
  private:
   /// Adds the elements' shares into A_, rhs_ and normal_.
@@ -93,6 +101,10 @@ class WillmoreStepper {
   const BasisTable& table_;
   /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
   void add_diagonal_shift();
+  MultigridNodes multigrid_nodes() const;
+  SolveReport solve_by_multigrid(Points& X);
+  /// Copies the solution's positions into X. \throws NumericalError if it is not finite.
+  void write_positions(Points& X) const;
   static constexpr double kSingularShift = 1e-10;  // relative to the largest diagonal entry
 
   const WillmorePattern& pattern_;
@@ -102,6 +114,7 @@ class WillmoreStepper {
   std::vector<int> diagonal_;  // value indices of A_'s diagonal
   Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
   StaleLuSolver solver_;
+  std::unique_ptr<MultigridSolver> multigrid_;  // instead of solver_ once LU's factors do not fit
   ElementBands bands_;                            // one band per thread
   std::vector<WillmoreElementMatrices> element_;  // one per thread
   std::vector<int> block_vertex_;  // the control vertex of each block of unknowns

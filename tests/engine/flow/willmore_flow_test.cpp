@@ -284,28 +284,37 @@ TEST(WillmoreFlow, ThreadedAssemblyGivesTheSameSystemAndFlow) {
   EXPECT_NEAR(r1.final_metrics.willmore_energy, r2.final_metrics.willmore_energy, 1e-9);
 }
 
-/// A system whose LU factors would exceed the direct solver's memory limit fails the step as
-/// invalid input at /mesh (a job error naming the cause), not as a numerical divergence.
-TEST(WillmoreFlow, AMeshTooLargeForTheDirectSolverIsAnInputError) {
-  const ControlMesh m = corpus::polar_disk(12, 3, 1.0);
+/// A system whose LU factors would exceed the direct solver's memory limit is solved by
+/// multigrid-preconditioned GMRES instead, and the flow is the same: here on a hybrid disk with
+/// co-normal unknowns (curve vertices with an 𝐇 block and no position block).
+TEST(WillmoreFlow, AMeshTooLargeForTheDirectSolverIsSolvedByMultigrid) {
+  const ControlMesh m = disk_with_conormals(24, 6, 0.4);
   const Topology t = build_topology(m);
   const FlowTopology ft = build_flow_topology(t, 1);
-  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, surface_pieces(t), {});
+  const WillmorePattern pattern =
+      build_willmore_pattern(t, ft.basis, surface_pieces(t), conormal_sides(t, surface_pieces(t), m.curves, m.positions));
+  ASSERT_FALSE(pattern.sides.empty());
   StaleLuOptions tiny;
   tiny.max_factor_bytes = 1000;  // far below these factors
-  WillmoreStepper stepper(ft.basis, pattern, tiny);
+  WillmoreStepper direct(ft.basis, pattern), multigrid(ft.basis, pattern, tiny);
   std::vector<KnotGeometry> geometry;
-  Points X = m.positions;
-  X.col(2) = 0.1 * X.col(0).cwiseProduct(X.col(1));  // not planar
-  evaluate_knot_geometry(ft.basis, X, geometry);
-  stepper.assemble(geometry, X, 1e-3);
-  try {
-    stepper.solve(X);
-    FAIL() << "the step was solved";
-  } catch (const InvalidInputError& e) {
-    EXPECT_EQ(e.pointer(), "/mesh");
-    EXPECT_NE(std::string(e.what()).find("too large"), std::string::npos) << e.what();
+  Points X = m.positions, Y = m.positions;
+  for (int step = 0; step < 6; ++step) {
+    evaluate_knot_geometry(ft.basis, X, geometry);
+    direct.assemble(geometry, X, 2e-3);
+    direct.solve(X);
+    evaluate_knot_geometry(ft.basis, Y, geometry);
+    multigrid.assemble(geometry, Y, 2e-3);
+    const SolveReport r = multigrid.solve(Y);
+    EXPECT_LE(r.residual, 1e-10);
+    EXPECT_GT(r.iterations, 0);
   }
+  EXPECT_FALSE(direct.uses_multigrid());
+  EXPECT_TRUE(multigrid.uses_multigrid());
+  // The steps agree to the solvers' accuracy (measured 1.3e-8 after 6 steps), far below the
+  // motion (7.7e-2).
+  EXPECT_GT((X - m.positions).cwiseAbs().maxCoeff(), 1e-2);
+  EXPECT_LT((X - Y).cwiseAbs().maxCoeff(), 1e-7);
 }
 
 /// A regular quad torus (every vertex valence 4, so no extraordinary points) whose Catmull–Clark

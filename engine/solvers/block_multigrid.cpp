@@ -1,0 +1,364 @@
+#include "engine/solvers/block_multigrid.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "engine/core/errors.h"
+
+namespace subflow {
+
+namespace {
+
+constexpr double kJacobiWeight = 2.0 / 3.0;  // damping of the prolongation's smoothing step
+// Damping of the Gauss–Seidel corrections. Measured (GMRES iterations from a cold start to
+// 1e-10, Fig. 7 / Fig. 6 / Fig. 1 sizes): 0.5: 47 / – / –; 0.6: 40 / 35 / 23; 0.7: 35 / 31 / 20;
+// 0.8: 32 / 28 / 19; 1.0 (undamped): 65–71 / 32 / 19.
+constexpr double kSmoothingWeight = 0.8;
+
+/// A sparse matrix by rows with scalar weights (the transfers between levels).
+struct WeightRows {
+  std::vector<int> first{0}, col;
+  std::vector<double> weight;
+  void add(int c, double w) { col.push_back(c), weight.push_back(w); }
+  void end_row() { first.push_back(static_cast<int>(col.size())); }
+  int rows() const { return static_cast<int>(first.size()) - 1; }
+};
+
+WeightRows transpose(const WeightRows& p, int cols) {
+  std::vector<int> count(cols + 1, 0);
+  for (int c : p.col) ++count[c + 1];
+  WeightRows t;
+  t.first.resize(cols + 1);
+  for (int c = 0; c < cols; ++c) count[c + 1] += count[c];
+  std::copy(count.begin(), count.end(), t.first.begin());
+  t.col.resize(p.col.size());
+  t.weight.resize(p.col.size());
+  for (int r = 0; r < p.rows(); ++r)
+    for (int k = p.first[r]; k < p.first[r + 1]; ++k) {
+      const int at = count[p.col[k]]++;
+      t.col[at] = r, t.weight[at] = p.weight[k];
+    }
+  return t;
+}
+
+}  // namespace
+
+struct BlockMultigrid::Level {
+  const BlockMatrix* a = nullptr;  // the finest level's is the caller's
+  BlockMatrix own;
+  std::vector<char> is_position;   // per block
+  std::vector<int> node_first{0}, node_block;  // node -> its blocks
+  std::vector<int> adjacent_first{0}, adjacent;  // node graph
+  std::vector<double> inverse;  // per node, its block's inverse (row-major, (3m)²)
+  std::vector<std::size_t> inverse_first;
+  WeightRows prolongation, restriction;  // from / to the next coarser level (blocks)
+  std::vector<double> x, b, residual;    // 3 blocks each
+
+  int num_nodes() const { return static_cast<int>(node_first.size()) - 1; }
+  int num_blocks() const { return static_cast<int>(is_position.size()); }
+
+  void invert_nodes() {
+    inverse_first.assign(1, 0);
+    for (int i = 0; i < num_nodes(); ++i) {
+      const int m = 3 * (node_first[i + 1] - node_first[i]);
+      inverse_first.push_back(inverse_first.back() + static_cast<std::size_t>(m) * m);
+    }
+    inverse.resize(inverse_first.back());
+    for (int i = 0; i < num_nodes(); ++i) {
+      const int first = node_first[i], m = node_first[i + 1] - first;
+      Eigen::MatrixXd d = Eigen::MatrixXd::Zero(3 * m, 3 * m);
+      for (int s = 0; s < m; ++s)
+        for (int t = 0; t < m; ++t) {
+          Eigen::Matrix<double, 3, 3, Eigen::RowMajor> block = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>::Zero();
+          a->add_block(node_block[first + s], node_block[first + t], block.data());
+          d.block<3, 3>(3 * s, 3 * t) = block;
+        }
+      Eigen::PartialPivLU<Eigen::MatrixXd> lu(d);
+      const double scale = d.cwiseAbs().maxCoeff();
+      if (!(scale > 0) || !(std::abs(lu.determinant()) > 0) || !std::isfinite(lu.determinant()))
+        throw NumericalError("multigrid: a node's block of the Willmore system is singular");
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          inverse.data() + inverse_first[i], 3 * m, 3 * m) = lu.inverse();
+    }
+  }
+};
+
+BlockMultigrid::BlockMultigrid(MultigridNodes nodes, Options options) : nodes_(std::move(nodes)), options_(options) {}
+BlockMultigrid::~BlockMultigrid() = default;
+
+int BlockMultigrid::level_blocks(int l) const { return levels_[l]->num_blocks(); }
+
+namespace {
+
+/// Greedy aggregation over a node graph: returns each node's aggregate and their number.
+std::vector<int> aggregate(const std::vector<int>& adjacent_first, const std::vector<int>& adjacent, int& count) {
+  const int n = static_cast<int>(adjacent_first.size()) - 1;
+  std::vector<int> agg(n, -1);
+  count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (agg[i] >= 0) continue;
+    bool free = true;
+    for (int k = adjacent_first[i]; k < adjacent_first[i + 1] && free; ++k) free = agg[adjacent[k]] < 0;
+    if (!free) continue;
+    agg[i] = count;
+    for (int k = adjacent_first[i]; k < adjacent_first[i + 1]; ++k) agg[adjacent[k]] = count;
+    ++count;
+  }
+  // The rest join a neighbouring aggregate (reached within a few passes), or start their own.
+  for (int pass = 0; pass < 3; ++pass)
+    for (int i = 0; i < n; ++i) {
+      if (agg[i] >= 0) continue;
+      for (int k = adjacent_first[i]; k < adjacent_first[i + 1]; ++k)
+        if (agg[adjacent[k]] >= 0) {
+          agg[i] = agg[adjacent[k]];
+          break;
+        }
+    }
+  for (int i = 0; i < n; ++i)
+    if (agg[i] < 0) agg[i] = count++;
+  return agg;
+}
+
+/// C = R A P for block matrices, P and R given by block weights (R = Pᵀ); a coarse block is
+/// full where a full fine block contributes to it.
+void galerkin_product(const BlockMatrix& a, const WeightRows& p, const WeightRows& r, int coarse_blocks,
+                      BlockMatrix& c) {
+  const int fine = a.size();
+  // AP by rows, each entry a 3x3 block with a fullness flag.
+  std::vector<int> ap_first{0}, ap_col;
+  std::vector<double> ap_value;  // 9 per entry
+  std::vector<char> ap_full;
+  std::vector<double> acc(9 * static_cast<std::size_t>(coarse_blocks), 0.0);
+  std::vector<int> where(coarse_blocks, -1);
+  std::vector<char> full(coarse_blocks, 0);
+  std::vector<int> touched;
+  for (int b = 0; b < fine; ++b) {
+    touched.clear();
+    const double* v = a.row_values(b);
+    for (int k = a.row_first(b); k < a.row_end(b); ++k) {
+      const bool is_full = k >= a.row_full_first(b);
+      const int f = a.col(k);
+      for (int q = p.first[f]; q < p.first[f + 1]; ++q) {
+        const int J = p.col[q];
+        const double w = p.weight[q];
+        if (where[J] < 0) where[J] = 0, touched.push_back(J);
+        double* out = acc.data() + 9 * static_cast<std::size_t>(J);
+        if (is_full) {
+          for (int i = 0; i < 9; ++i) out[i] += w * v[i];
+          full[J] = 1;
+        } else {
+          out[0] += w * v[0], out[4] += w * v[0], out[8] += w * v[0];
+        }
+      }
+      v += is_full ? 9 : 1;
+    }
+    for (int J : touched) {
+      ap_col.push_back(J);
+      ap_full.push_back(full[J]);
+      double* out = acc.data() + 9 * static_cast<std::size_t>(J);
+      ap_value.insert(ap_value.end(), out, out + 9);
+      std::fill(out, out + 9, 0.0);
+      where[J] = -1, full[J] = 0;
+    }
+    ap_first.push_back(static_cast<int>(ap_col.size()));
+  }
+  // Rᵀ(AP) by coarse rows.
+  c.clear();
+  for (int I = 0; I < coarse_blocks; ++I) {
+    touched.clear();
+    for (int q = r.first[I]; q < r.first[I + 1]; ++q) {
+      const int b = r.col[q];
+      const double w = r.weight[q];
+      for (int k = ap_first[b]; k < ap_first[b + 1]; ++k) {
+        const int J = ap_col[k];
+        if (where[J] < 0) where[J] = 0, touched.push_back(J);
+        double* out = acc.data() + 9 * static_cast<std::size_t>(J);
+        const double* in = ap_value.data() + 9 * static_cast<std::size_t>(k);
+        for (int i = 0; i < 9; ++i) out[i] += w * in[i];
+        full[J] |= ap_full[k];
+      }
+    }
+    std::sort(touched.begin(), touched.end());
+    c.begin_row();
+    for (int J : touched)
+      if (!full[J]) c.add_scalar(J, acc[9 * static_cast<std::size_t>(J)]);
+    c.start_full();
+    for (int J : touched)
+      if (full[J]) c.add_full(J, acc.data() + 9 * static_cast<std::size_t>(J));
+    c.end_row();
+    for (int J : touched) {
+      double* out = acc.data() + 9 * static_cast<std::size_t>(J);
+      std::fill(out, out + 9, 0.0);
+      where[J] = -1, full[J] = 0;
+    }
+  }
+}
+
+}  // namespace
+
+void BlockMultigrid::build(const BlockMatrix& a) {
+  levels_.clear();
+  auto fine = std::make_unique<Level>();
+  fine->a = &a;
+  fine->is_position = nodes_.block_is_position;
+  {  // nodes with blocks, numbered in node order; the graph among them
+    std::vector<int> node_of(nodes_.num_nodes, -1), count(nodes_.num_nodes, 0);
+    for (int node : nodes_.block_node) ++count[node];
+    int used = 0;
+    for (int v = 0; v < nodes_.num_nodes; ++v)
+      if (count[v] > 0) node_of[v] = used++;
+    std::vector<std::vector<int>> blocks(used), adjacent(used);
+    for (int b = 0; b < static_cast<int>(nodes_.block_node.size()); ++b) blocks[node_of[nodes_.block_node[b]]].push_back(b);
+    for (auto [u, v] : nodes_.edges) {
+      const int i = node_of[u], j = node_of[v];
+      if (i < 0 || j < 0 || i == j) continue;
+      adjacent[i].push_back(j), adjacent[j].push_back(i);
+    }
+    for (int i = 0; i < used; ++i) {
+      fine->node_block.insert(fine->node_block.end(), blocks[i].begin(), blocks[i].end());
+      fine->node_first.push_back(static_cast<int>(fine->node_block.size()));
+      std::sort(adjacent[i].begin(), adjacent[i].end());
+      adjacent[i].erase(std::unique(adjacent[i].begin(), adjacent[i].end()), adjacent[i].end());
+      fine->adjacent.insert(fine->adjacent.end(), adjacent[i].begin(), adjacent[i].end());
+      fine->adjacent_first.push_back(static_cast<int>(fine->adjacent.size()));
+    }
+  }
+  levels_.push_back(std::move(fine));
+
+  while (static_cast<int>(levels_.size()) < options_.max_levels && levels_.back()->num_blocks() > options_.coarsest_blocks) {
+    Level& f = *levels_.back();
+    int aggregates = 0;
+    const std::vector<int> agg = aggregate(f.adjacent_first, f.adjacent, aggregates);
+    if (aggregates > 0.8 * f.num_nodes()) break;  // no longer coarsening (a mesh of many pieces)
+    auto c = std::make_unique<Level>();
+    // Coarse blocks: per aggregate a position block and an 𝐇 block, where a member has one.
+    std::vector<char> has(2 * static_cast<std::size_t>(aggregates), 0);
+    for (int i = 0; i < f.num_nodes(); ++i)
+      for (int k = f.node_first[i]; k < f.node_first[i + 1]; ++k) has[2 * agg[i] + (f.is_position[f.node_block[k]] ? 0 : 1)] = 1;
+    std::vector<int> coarse_block(2 * static_cast<std::size_t>(aggregates), -1);
+    for (int g = 0; g < aggregates; ++g) {
+      for (int kind = 0; kind < 2; ++kind)
+        if (has[2 * g + kind]) {
+          coarse_block[2 * g + kind] = c->num_blocks();
+          c->is_position.push_back(kind == 0);
+          c->node_block.push_back(coarse_block[2 * g + kind]);
+        }
+      c->node_first.push_back(static_cast<int>(c->node_block.size()));
+    }
+    // Coarse graph: aggregates joined by a fine edge.
+    {
+      std::vector<std::vector<int>> adjacent(aggregates);
+      for (int i = 0; i < f.num_nodes(); ++i)
+        for (int k = f.adjacent_first[i]; k < f.adjacent_first[i + 1]; ++k)
+          if (agg[i] != agg[f.adjacent[k]]) adjacent[agg[i]].push_back(agg[f.adjacent[k]]);
+      for (auto& list : adjacent) {
+        std::sort(list.begin(), list.end());
+        list.erase(std::unique(list.begin(), list.end()), list.end());
+        c->adjacent.insert(c->adjacent.end(), list.begin(), list.end());
+        c->adjacent_first.push_back(static_cast<int>(c->adjacent.size()));
+      }
+    }
+    // Prolongation: node i's weights (I − ω D⁻¹G) 1_agg over the aggregates, per block kind.
+    std::vector<double> weight(aggregates, 0.0);
+    std::vector<int> touched;
+    std::vector<int> block_node(f.num_blocks());
+    for (int i = 0; i < f.num_nodes(); ++i)
+      for (int k = f.node_first[i]; k < f.node_first[i + 1]; ++k) block_node[f.node_block[k]] = i;
+    for (int b = 0; b < f.num_blocks(); ++b) {
+      const int i = block_node[b], kind = f.is_position[b] ? 0 : 1;
+      const int degree = f.adjacent_first[i + 1] - f.adjacent_first[i];
+      touched.assign(1, agg[i]);
+      weight[agg[i]] = degree > 0 ? 1 - kJacobiWeight : 1.0;
+      for (int k = f.adjacent_first[i]; k < f.adjacent_first[i + 1]; ++k) {
+        const int g = agg[f.adjacent[k]];
+        if (weight[g] == 0 && g != agg[i]) touched.push_back(g);
+        weight[g] += kJacobiWeight / degree;
+      }
+      for (int g : touched) {
+        if (coarse_block[2 * g + kind] >= 0) f.prolongation.add(coarse_block[2 * g + kind], weight[g]);
+        weight[g] = 0;
+      }
+      f.prolongation.end_row();
+    }
+    f.restriction = transpose(f.prolongation, c->num_blocks());
+    galerkin_product(*f.a, f.prolongation, f.restriction, c->num_blocks(), c->own);
+    c->a = &c->own;
+    levels_.push_back(std::move(c));
+  }
+  for (std::size_t l = 0; l + 1 < levels_.size(); ++l) levels_[l]->invert_nodes();
+  for (auto& level : levels_) {
+    const std::size_t n = 3 * static_cast<std::size_t>(level->num_blocks());
+    level->x.assign(n, 0.0), level->b.assign(n, 0.0), level->residual.assign(n, 0.0);
+  }
+  const BlockMatrix::Scalar coarsest = levels_.back()->a->to_scalar();
+  coarsest_.analyze(coarsest);
+  coarsest_.factorize(coarsest);
+}
+
+void BlockMultigrid::refresh_fine(const BlockMatrix& a) {
+  levels_.front()->a = &a;
+  if (levels_.size() > 1) levels_.front()->invert_nodes();
+}
+
+void BlockMultigrid::smooth(Level& level, const double* b, double* x, bool forward) {
+  const BlockMatrix& a = *level.a;
+  const int n = level.num_nodes();
+  double r[9], ax[3];
+  for (int s = 0; s < n; ++s) {
+    const int i = forward ? s : n - 1 - s;
+    const int first = level.node_first[i], m = level.node_first[i + 1] - first;
+    for (int t = 0; t < m; ++t) {
+      const int blk = level.node_block[first + t];
+      a.row_product(blk, x, ax);
+      for (int c = 0; c < 3; ++c) r[3 * t + c] = b[3 * blk + c] - ax[c];
+    }
+    const double* inv = level.inverse.data() + level.inverse_first[i];
+    for (int t = 0; t < m; ++t) {
+      const int blk = level.node_block[first + t];
+      for (int c = 0; c < 3; ++c) {
+        const double* row = inv + (3 * t + c) * 3 * m;
+        double d = 0;
+        for (int j = 0; j < 3 * m; ++j) d += row[j] * r[j];
+        x[3 * blk + c] += kSmoothingWeight * d;
+      }
+    }
+  }
+}
+
+void BlockMultigrid::cycle(std::size_t l, const double* b, double* x) {
+  Level& level = *levels_[l];
+  const std::size_t n = 3 * static_cast<std::size_t>(level.num_blocks());
+  if (l + 1 == levels_.size()) {
+    coarsest_.solve(b, x);
+    return;
+  }
+  std::fill(x, x + n, 0.0);
+  for (int s = 0; s < options_.smoothing_steps; ++s) smooth(level, b, x, true);
+  level.a->multiply(x, level.residual.data());
+  for (std::size_t k = 0; k < n; ++k) level.residual[k] = b[k] - level.residual[k];
+  Level& coarse = *levels_[l + 1];
+  const WeightRows& r = level.restriction;
+  for (int I = 0; I < r.rows(); ++I) {
+    double s[3] = {0, 0, 0};
+    for (int q = r.first[I]; q < r.first[I + 1]; ++q)
+      for (int c = 0; c < 3; ++c) s[c] += r.weight[q] * level.residual[3 * r.col[q] + c];
+    for (int c = 0; c < 3; ++c) coarse.b[3 * I + c] = s[c];
+  }
+  cycle(l + 1, coarse.b.data(), coarse.x.data());
+  const WeightRows& p = level.prolongation;
+  for (int B = 0; B < p.rows(); ++B)
+    for (int q = p.first[B]; q < p.first[B + 1]; ++q)
+      for (int c = 0; c < 3; ++c) x[3 * B + c] += p.weight[q] * coarse.x[3 * p.col[q] + c];
+  for (int s = 0; s < options_.smoothing_steps; ++s) smooth(level, b, x, false);
+}
+
+void BlockMultigrid::apply(const double* r, double* z) {
+  if (levels_.size() == 1) {
+    coarsest_.solve(r, z);
+    return;
+  }
+  cycle(0, r, z);
+}
+
+}  // namespace subflow

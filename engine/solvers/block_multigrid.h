@@ -1,0 +1,78 @@
+#pragma once
+// Aggregation multigrid for the Willmore block system (one V-cycle as the preconditioner of
+// GMRES, multigrid_solver.h), where a direct factorisation no longer fits: at the seed's
+// Fig. 7 size, LU factors of the 255k-unknown system take 13 GB and 4 minutes.
+//
+// Unknowns are grouped by node (a control vertex: its position block and its 𝐇 blocks).
+// - Coarsening: nodes are aggregated greedily over the mesh edges (a free node whose
+//   neighbours are all free takes them), and a coarse node carries one position and one 𝐇
+//   block per aggregate. The prolongation is the aggregates' indicator smoothed by one damped
+//   Jacobi step of the mesh graph's Laplacian, the same weights for all six unknowns of a node:
+//   smooth fields on the surface are interpolated by smooth fields.
+// - Coarse matrices are Galerkin products PᵀAP, in the fine matrix's shape (block_matrix.h).
+// - Smoothing: Gauss–Seidel over nodes, each node's whole block (3 to 9 unknowns) solved
+//   exactly. Pointwise smoothing of a position unknown alone cannot work: in the stiff regime
+//   a position and the curvature at the same vertex are coupled much more strongly than
+//   either is to itself.
+// - The coarsest level is factored by UMFPACK.
+// Measured on the seed sizes (τ = 1e-4, a cold start to 1e-10): GMRES needs 27, 38 and 36
+// iterations on Fig. 1, 6 and 7 — about independent of the mesh size, as multigrid should be.
+
+#include <cstddef>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "engine/solvers/block_matrix.h"
+#include "engine/solvers/umfpack_lu.h"
+
+namespace subflow {
+
+/// How the blocks of the fine system group into nodes, and which nodes neighbour each other.
+struct MultigridNodes {
+  int num_nodes = 0;
+  std::vector<int> block_node;                // per block: its node
+  std::vector<char> block_is_position;        // per block: a position block (else a 𝐇 block)
+  std::vector<std::pair<int, int>> edges;     // node pairs (the control mesh's edges)
+};
+
+class BlockMultigrid {
+ public:
+  struct Options {
+    int smoothing_steps = 2;      // Gauss–Seidel sweeps before and after the coarse correction
+    int coarsest_blocks = 1500;   // stop coarsening at this size (factored directly)
+    int max_levels = 12;
+  };
+
+  explicit BlockMultigrid(MultigridNodes nodes) : BlockMultigrid(std::move(nodes), Options{}) {}
+  BlockMultigrid(MultigridNodes nodes, Options options);
+  ~BlockMultigrid();
+
+  /// Builds every level for `a` (which must outlive the multigrid's use of it: the finest
+  /// level reads it in place).
+  /// \throws NumericalError if a node's block or the coarsest matrix is singular.
+  void build(const BlockMatrix& a);
+  /// `a` has new values (same pattern): the finest smoother follows them, the coarse levels
+  /// stay as built (they only need to approximate the smooth part of the operator).
+  void refresh_fine(const BlockMatrix& a);
+  bool built() const { return !levels_.empty(); }
+
+  /// z ≈ A⁻¹ r by one V-cycle (3 size() entries each).
+  void apply(const double* r, double* z);
+
+  int num_levels() const { return static_cast<int>(levels_.size()); }
+  /// Blocks of level l (0 = finest).
+  int level_blocks(int l) const;
+
+ private:
+  struct Level;
+  void smooth(Level& level, const double* b, double* x, bool forward);
+  void cycle(std::size_t l, const double* b, double* x);
+
+  MultigridNodes nodes_;
+  Options options_;
+  std::vector<std::unique_ptr<Level>> levels_;
+  UmfpackLu coarsest_;
+};
+
+}  // namespace subflow

@@ -1,0 +1,98 @@
+#include "engine/solvers/multigrid_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "engine/core/errors.h"
+
+namespace subflow {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+}  // namespace
+
+MultigridSolver::MultigridSolver(MultigridNodes nodes, MultigridSolverOptions options)
+    : options_(options), multigrid_(std::move(nodes), options.multigrid), krylov_(options.restart) {}
+
+void MultigridSolver::rebuild(MultigridReport& report) {
+  const auto start = Clock::now();
+  multigrid_.build(a_);
+  build_seconds_ = seconds_since(start);
+  fresh_rate_ = 0;
+  stale_ = false;
+  ++builds_;
+  report.rebuilt = true;
+}
+
+bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, MultigridReport& report,
+                              double* initial_residual) {
+  const Gmres::Operator apply = [this](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
+    a_.multiply(v.data(), out.data());
+  };
+  const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
+                                              Eigen::Ref<Eigen::VectorXd> out) { multigrid_.apply(v.data(), out.data()); };
+  const Gmres::Result r = krylov_.solve(apply, precondition, b, x, options_.tolerance, max_iterations);
+  report.iterations += r.iterations;
+  report.residual = r.residual;
+  if (initial_residual) *initial_residual = r.initial_residual;
+  return r.converged && x.allFinite();
+}
+
+MultigridReport MultigridSolver::solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  MultigridReport report;
+  if (x.size() != b.size()) x = Eigen::VectorXd::Zero(b.size());
+  if (b.norm() == 0) {
+    x.setZero();
+    return report;
+  }
+  if (a_.size() == 0) a_ = BlockMatrix::from_scalar(a, source_);
+  else a_.gather(a.valuePtr(), source_);
+  if (stale_ || !multigrid_.built()) rebuild(report);
+  else multigrid_.refresh_fine(a_);
+
+  bool converged = false;
+  if (!report.rebuilt && fresh_rate_ > 0) {
+    const auto start = Clock::now();
+    double initial = 0;
+    converged = iterate(b, x, kProbeIterations, report, &initial);
+    if (!converged) {
+      const double per_iteration = seconds_since(start) / std::max(1, report.iterations);
+      const double rate = report.iterations > 0 && report.residual < initial
+                              ? std::pow(report.residual / initial, 1.0 / report.iterations)
+                              : 1.0;
+      const double remaining = std::log(options_.tolerance / report.residual);
+      const double kept = rate < 1 ? remaining / std::log(rate) * per_iteration : HUGE_VAL;
+      const double fresh = build_seconds_ + remaining / std::log(fresh_rate_) * per_iteration;
+      if (kept > fresh || !x.allFinite()) {
+        if (!x.allFinite()) x.setZero();
+        rebuild(report);
+      }
+    }
+  }
+  if (!converged) {
+    const auto start_x = report.rebuilt ? Eigen::VectorXd() : Eigen::VectorXd(x);
+    double initial = 0;
+    const int before = report.iterations;
+    converged = iterate(b, x, options_.max_iterations, report, &initial);
+    if (report.rebuilt && converged && fresh_rate_ == 0 && report.iterations > before)
+      fresh_rate_ = std::min(0.95, std::pow(report.residual / initial, 1.0 / (report.iterations - before)));
+    if (!converged && !report.rebuilt) {  // kept coarse levels that passed the probe and then stalled
+      x = start_x;
+      rebuild(report);
+      converged = iterate(b, x, options_.max_iterations, report, &initial);
+    }
+  }
+  if (!converged) {
+    char text[112];
+    std::snprintf(text, sizeof text, "the multigrid-preconditioned solve did not converge: relative residual %.3g",
+                  report.residual);
+    throw NumericalError(text);
+  }
+  return report;
+}
+
+}  // namespace subflow

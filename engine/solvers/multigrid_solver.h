@@ -1,0 +1,67 @@
+#pragma once
+// Solves the sequence of Willmore block systems of a flow (one per step, the pattern fixed, the
+// values drifting) by GMRES preconditioned with one V-cycle of aggregation multigrid
+// (block_multigrid.h): the solver for systems whose LU factors would not fit.
+//
+// The finest level follows every new matrix (its node blocks are re-inverted); the coarse
+// levels are kept across steps while they serve. A solve with kept coarse levels first probes
+// a few iterations: if, at the rate they show, finishing would cost more than rebuilding the
+// hierarchy and finishing at the rate a fresh one showed, it rebuilds and goes on from there.
+// (On the Fig. 7 sheet the first steps bend it enough that one-step-old coarse levels need
+// 100–185 iterations instead of 28; later steps keep them.)
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <vector>
+
+#include "engine/solvers/block_matrix.h"
+#include "engine/solvers/block_multigrid.h"
+#include "engine/solvers/gmres.h"
+
+namespace subflow {
+
+struct MultigridSolverOptions {
+  double tolerance = 1e-10;  // ‖b − A x‖ ≤ tolerance ‖b‖
+  int max_iterations = 150;  // GMRES iterations before the coarse levels are rebuilt (or, fresh, it fails)
+  int restart = 40;
+  BlockMultigrid::Options multigrid;
+};
+
+struct MultigridReport {
+  int iterations = 0;    // preconditioned GMRES iterations (one V-cycle each)
+  bool rebuilt = false;  // the coarse levels were built afresh in this solve
+  double residual = 0;   // ‖b − A x‖ / ‖b‖ on return
+};
+
+class MultigridSolver {
+ public:
+  using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+
+  explicit MultigridSolver(MultigridNodes nodes, MultigridSolverOptions options = {});
+
+  /// Solves a x = b, starting from x (zeros if its size is wrong). `a` keeps one pattern across
+  /// calls.
+  /// \throws NumericalError if the iterations do not reach the tolerance even with a fresh
+  ///         hierarchy, or a node block or the coarsest matrix is singular.
+  MultigridReport solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  int builds() const { return builds_; }
+  const BlockMultigrid& multigrid() const { return multigrid_; }
+
+ private:
+  /// GMRES from x for at most max_iterations; true if it reached the tolerance.
+  bool iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, MultigridReport& report,
+               double* initial_residual = nullptr);
+  void rebuild(MultigridReport& report);
+  static constexpr int kProbeIterations = 4;
+
+  MultigridSolverOptions options_;
+  BlockMatrix a_;
+  std::vector<int> source_;  // a_'s values in the scalar matrix
+  BlockMultigrid multigrid_;
+  Gmres krylov_;
+  bool stale_ = true;
+  int builds_ = 0;
+  double build_seconds_ = 0;
+  double fresh_rate_ = 0;  // residual reduction per iteration in the first solve after a build (0: none yet)
+};
+
+}  // namespace subflow

@@ -1,0 +1,140 @@
+// The block storage of the Willmore system and the multigrid-preconditioned solver of the
+// systems too large for LU, checked against the scalar matrix and UMFPACK's direct solution.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "engine/fem/knot_geometry.h"
+#include "engine/flow/flow_run.h"
+#include "engine/flow/pieces.h"
+#include "engine/flow/willmore_flow.h"
+#include "engine/mesh/build_topology.h"
+#include "engine/solvers/block_matrix.h"
+#include "engine/solvers/multigrid_solver.h"
+#include "engine/solvers/umfpack_lu.h"
+#include "tests/corpus/corpus.h"
+
+namespace subflow {
+namespace {
+
+/// A bent hybrid sheet and its Willmore system at step size tau (Navier boundary).
+struct SheetSystem {
+  SheetSystem(int n, double tau)
+      : mesh(corpus::hybrid_sheet(n, n)),
+        topology(build_topology(mesh)),
+        flow(build_flow_topology(topology, 1)),
+        pattern(build_willmore_pattern(topology, flow.basis, surface_pieces(topology), {})),
+        stepper(flow.basis, pattern) {
+    for (int v = 0; v < mesh.num_vertices(); ++v)
+      mesh.positions(v, 2) = 0.2 * std::sin(3 * mesh.positions(v, 0)) * std::cos(2 * mesh.positions(v, 1));
+    std::vector<KnotGeometry> geometry;
+    evaluate_knot_geometry(flow.basis, mesh.positions, geometry);
+    stepper.assemble(geometry, mesh.positions, tau);
+  }
+  MultigridNodes nodes() const {
+    MultigridNodes nodes;
+    nodes.num_nodes = topology.num_vertices();
+    nodes.block_node.assign(pattern.num_blocks, -1);
+    nodes.block_is_position.assign(pattern.num_blocks, 0);
+    for (int v = 0; v < topology.num_vertices(); ++v) {
+      if (pattern.x_block[v] >= 0) nodes.block_node[pattern.x_block[v]] = v, nodes.block_is_position[pattern.x_block[v]] = 1;
+      if (pattern.y_block_interior[v] >= 0) nodes.block_node[pattern.y_block_interior[v]] = v;
+    }
+    nodes.edges = pattern.edges;
+    return nodes;
+  }
+  ControlMesh mesh;
+  Topology topology;
+  FlowTopology flow;
+  WillmorePattern pattern;
+  WillmoreStepper stepper;
+};
+
+TEST(BlockMatrix, HoldsTheWillmoreSystemAndMultipliesLikeTheScalarMatrix) {
+  SheetSystem s(10, 1e-3);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>& a = s.stepper.matrix();
+  std::vector<int> source;
+  BlockMatrix blocks = BlockMatrix::from_scalar(a, source);
+  EXPECT_EQ(blocks.size(), s.pattern.num_blocks);
+  // One value per mass or stiffness block, nine per coupling block: fewer values than the
+  // scalar matrix stores.
+  EXPECT_LT(source.size(), static_cast<std::size_t>(a.nonZeros()));
+  const Eigen::MatrixXd dense = Eigen::MatrixXd(a);
+  EXPECT_LT((Eigen::MatrixXd(blocks.to_scalar()) - dense).cwiseAbs().maxCoeff(), 1e-15 * dense.cwiseAbs().maxCoeff());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::VectorXd x(a.cols()), y(a.rows());
+  for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = u(rng);
+  blocks.multiply(x.data(), y.data());
+  const Eigen::VectorXd expected = a * x;
+  EXPECT_LT((y - expected).norm(), 1e-14 * expected.norm());
+  // New values of the same pattern: each block scaled by its own factor, which keeps the mass
+  // and stiffness blocks multiples of I3.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> b = a;
+  for (int r = 0; r < b.rows(); ++r)
+    for (int k = b.outerIndexPtr()[r]; k < b.outerIndexPtr()[r + 1]; ++k)
+      b.valuePtr()[k] *= 1.5 + std::sin(7.0 * (r / 3) + 3.0 * (b.innerIndexPtr()[k] / 3));
+  blocks.gather(b.valuePtr(), source);
+  blocks.multiply(x.data(), y.data());
+  const Eigen::VectorXd expected_b = b * x;
+  EXPECT_LT((y - expected_b).norm(), 1e-14 * expected_b.norm());
+}
+
+TEST(BlockMatrix, RejectsBlocksThatAreNeitherDiagonalNorFull) {
+  Eigen::SparseMatrix<double, Eigen::RowMajor> a(6, 6);
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < 6; ++i) t.emplace_back(i, i, 1.0);
+  t.emplace_back(0, 4, 2.0), t.emplace_back(1, 4, 2.0), t.emplace_back(2, 4, 2.0);  // one column of block (0, 1)
+  a.setFromTriplets(t.begin(), t.end());
+  std::vector<int> source;
+  EXPECT_THROW(BlockMatrix::from_scalar(a, source), std::invalid_argument);
+}
+
+TEST(MultigridSolver, SolvesTheWillmoreSystemLikeTheDirectSolver) {
+  // A stiff step (τ/h⁴ = 256 on the 40 x 40 sheet), on three levels.
+  SheetSystem s(40, 1e-4);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>& a = s.stepper.matrix();
+  const Eigen::VectorXd& b = s.stepper.rhs();
+  UmfpackLu lu;
+  lu.factorize(a);
+  Eigen::VectorXd direct;
+  lu.solve(b, direct);
+  MultigridSolverOptions options;
+  options.multigrid.coarsest_blocks = 100;
+  MultigridSolver solver(s.nodes(), options);
+  // The first step's start: the positions, 𝐇 = 0.
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(b.size());
+  for (int v = 0; v < s.mesh.num_vertices(); ++v)
+    if (s.pattern.x_block[v] >= 0) x.segment<3>(3 * s.pattern.x_block[v]) = s.mesh.positions.row(v).transpose();
+  const MultigridReport r = solver.solve(a, b, x);
+  double dx = 0, nx = 0, dy = 0, ny = 0;
+  for (int B = 0; B < s.pattern.num_blocks; ++B) {
+    const bool position = s.nodes().block_is_position[B];
+    (position ? dx : dy) += (x - direct).segment<3>(3 * B).squaredNorm();
+    (position ? nx : ny) += direct.segment<3>(3 * B).squaredNorm();
+  }
+
+  EXPECT_GE(solver.multigrid().num_levels(), 3);
+  EXPECT_LT(solver.multigrid().level_blocks(1), solver.multigrid().level_blocks(0) / 4);
+  EXPECT_TRUE(r.rebuilt);
+  EXPECT_LE(r.residual, 1e-10);
+  // The positions agree with the direct solution to 1e-8 (measured 2.7e-10); 𝐇 to 1e-4
+  // (measured 6.7e-6): its rough tangential part is held only by the mass matrix, the system's
+  // weakest direction, where a residual of 1e-10 leaves the most error in either solution.
+  EXPECT_LT(std::sqrt(dx / nx), 1e-8);
+  EXPECT_LT(std::sqrt(dy / ny), 1e-4);
+  // Multigrid's convergence, about independent of the mesh size (measured here 35; 19–32 from
+  // the same start on the seed's Fig. 1, 6 and 7 sheets).
+  EXPECT_LE(r.iterations, 50);
+  // The next solve (the same system, from the solution) keeps the hierarchy.
+  const MultigridReport again = solver.solve(a, b, x);
+  EXPECT_FALSE(again.rebuilt);
+  EXPECT_LE(again.iterations, 1);
+}
+
+}  // namespace
+}  // namespace subflow
