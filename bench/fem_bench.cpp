@@ -111,7 +111,8 @@ struct WillmoreSetup {
 /// Willmore steps at the seed's Table 5 sizes. The first step (which factors the system) runs
 /// before the timing; the timed steps continue the flow and refine the kept factors,
 /// refactoring when they go stale — the per-step cost a run sees. BM_WillmoreFactorize times
-/// one fresh factorisation.
+/// one fresh factorisation. At the Fig. 7 size LU's factors would not fit: the steps are solved
+/// by multigrid-preconditioned GMRES, its hierarchy rebuilt when the kept one converges too slowly.
 void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads) {
   WillmoreSetup w(size);
   w.stepper.set_threads(threads);
@@ -121,7 +122,7 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads)
   StepTimes first;
   try {
     timed_step(w.flow.basis, w.stepper, X, geometry, tau, first, threads);
-  } catch (const std::exception& e) {  // Fig. 7: its factors are estimated above the solver's limit
+  } catch (const std::exception& e) {
     state.SkipWithError(e.what());
     return;
   }
@@ -134,6 +135,7 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads)
   // refactorisations spread over the iterations.
   if (times.solver_iterations > 0) state.counters["ms_per_sweep"] = 1e3 * times.solve / times.solver_iterations;
   state.counters["refactors"] = w.stepper.factorizations() - factorizations_before;
+  state.counters["multigrid"] = w.stepper.uses_multigrid();  // Fig. 7: LU's factors would not fit
   state.counters["vertices"] = w.topology.num_vertices();
   state.counters["unknowns"] = 3 * w.pattern.num_blocks;
   state.counters["nonzeros"] = static_cast<double>(w.pattern.matrix.nonZeros());
@@ -141,6 +143,7 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads)
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig1, bench::kFig1, 1)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6, bench::kFig6, 1)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig7, bench::kFig7, 1)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig7_2threads, bench::kFig7, 2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 // Knot geometry and assembly on two threads (FlowContext::threads); wall time, the solve stays on one.
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig1_2threads, bench::kFig1, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6_2threads, bench::kFig6, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();

@@ -124,6 +124,7 @@ WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern&
 }
 
 void WillmoreStepper::set_threads(int threads) {
+  threads_ = threads;
   bands_ = element_bands(table_, threads);
   element_.resize(bands_.band.size());
 }
@@ -244,7 +245,9 @@ SolveReport WillmoreStepper::solve(Points& X) {
     lu = solver_.solve(A_, rhs_, solution_);
   } catch (const CapacityError&) {
     // LU factors beyond the memory limit (the seed's Fig. 7 size): multigrid from now on.
-    multigrid_ = std::make_unique<MultigridSolver>(multigrid_nodes());
+    MultigridSolverOptions options;
+    options.multigrid.threads = std::min(threads_, 2);
+    multigrid_ = std::make_unique<MultigridSolver>(multigrid_nodes(), options);
     return solve_by_multigrid(X);
   } catch (const NumericalError&) {
     if (shifted_) throw;

@@ -78,7 +78,7 @@ class WillmoreStepper {
   WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver = {});
 
   /// Assembles on `threads` threads from now on, in element bands (element_bands.h); the
-  /// result is the same to rounding.
+  /// result is the same to rounding. A multigrid solve (below) uses two of them if given.
   void set_threads(int threads);
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
@@ -115,6 +115,7 @@ class WillmoreStepper {
   Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
   StaleLuSolver solver_;
   std::unique_ptr<MultigridSolver> multigrid_;  // instead of solver_ once LU's factors do not fit
+  int threads_ = 1;
   ElementBands bands_;                            // one band per thread
   std::vector<WillmoreElementMatrices> element_;  // one per thread
   std::vector<int> block_vertex_;  // the control vertex of each block of unknowns

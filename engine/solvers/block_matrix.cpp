@@ -96,6 +96,18 @@ BlockMatrix::Scalar BlockMatrix::to_scalar() const {
   return s;
 }
 
+void BlockMatrix::append_rows(const BlockMatrix& other) {
+  const int col_offset = static_cast<int>(col_.size());
+  const std::size_t value_offset = values_.size();
+  for (int b = 0; b < other.size(); ++b) {
+    first_.push_back(col_offset + other.first_[b + 1]);
+    full_first_.push_back(col_offset + other.full_first_[b]);
+    value_first_.push_back(value_offset + other.value_first_[b]);
+  }
+  col_.insert(col_.end(), other.col_.begin(), other.col_.end());
+  values_.insert(values_.end(), other.values_.begin(), other.values_.end());
+}
+
 void BlockMatrix::clear() {
   first_.assign(1, 0);
   full_first_.clear();

@@ -52,6 +52,29 @@ class BlockMatrix {
     out[0] = s0, out[1] = s1, out[2] = s2;
   }
 
+  /// The same, reading the row from its end: a sweep over rows in descending order then reads
+  /// memory in one descending stream, which the hardware prefetchers follow (rows read forward
+  /// in descending order are 4x slower on the Fig. 7 system).
+  void row_product_descending(int b, const double* x, double out[3]) const {
+    const double* v = values_.data() + (b + 1 < size() ? value_first_[b + 1] : values_.size());
+    double s0 = 0, s1 = 0, s2 = 0;
+    for (int k = first_[b + 1] - 1; k >= full_first_[b]; --k) {
+      v -= 9;
+      const double* xc = x + 3 * col_[k];
+      s0 += v[0] * xc[0] + v[1] * xc[1] + v[2] * xc[2];
+      s1 += v[3] * xc[0] + v[4] * xc[1] + v[5] * xc[2];
+      s2 += v[6] * xc[0] + v[7] * xc[1] + v[8] * xc[2];
+    }
+    for (int k = full_first_[b] - 1; k >= first_[b]; --k) {
+      --v;
+      const double* xc = x + 3 * col_[k];
+      s0 += *v * xc[0];
+      s1 += *v * xc[1];
+      s2 += *v * xc[2];
+    }
+    out[0] = s0, out[1] = s1, out[2] = s2;
+  }
+
   /// The 3x3 block (b, c) added into out (row-major); nothing if it is not stored.
   void add_block(int b, int c, double* out) const;
   /// The scalar CSR matrix (scalar blocks as three diagonal entries), for a direct solver.
@@ -64,6 +87,8 @@ class BlockMatrix {
   void start_full() { full_first_.back() = static_cast<int>(col_.size()); }
   void add_full(int c, const double* v) { col_.push_back(c), values_.insert(values_.end(), v, v + 9); }
   void end_row() { first_.push_back(static_cast<int>(col_.size())); }
+  /// Appends the rows of `other` (built the same way) below these.
+  void append_rows(const BlockMatrix& other);
 
   // Raw structure, for the multigrid's Galerkin products.
   int row_first(int b) const { return first_[b]; }

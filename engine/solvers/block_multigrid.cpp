@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "engine/core/errors.h"
+#include "engine/core/parallel.h"
 
 namespace subflow {
 
@@ -54,6 +55,10 @@ struct BlockMultigrid::Level {
   std::vector<std::size_t> inverse_first;
   WeightRows prolongation, restriction;  // from / to the next coarser level (blocks)
   std::vector<double> x, b, residual;    // 3 blocks each
+  std::vector<double> node_residual[2];  // per thread, 3 per block of the largest node
+  // Two-thread sweeps: the nodes of each half that no node of the other half couples to, and the
+  // separator; empty if the level runs on one thread.
+  std::vector<int> part[2], separator;
 
   int num_nodes() const { return static_cast<int>(node_first.size()) - 1; }
   int num_blocks() const { return static_cast<int>(is_position.size()); }
@@ -120,79 +125,149 @@ std::vector<int> aggregate(const std::vector<int>& adjacent_first, const std::ve
   return agg;
 }
 
+/// Rows of a block product, each entry one value (a multiple of I3) or nine (full).
+struct BlockRows {
+  std::vector<int> first{0}, col;
+  std::vector<char> full;
+  std::vector<std::size_t> value_at;  // per entry
+  std::vector<double> values;
+};
+
+/// Sums into a 3x3 block (or its I3 multiple) per coarse column, for one row at a time.
+class RowAccumulator {
+ public:
+  explicit RowAccumulator(int columns) : acc_(9 * static_cast<std::size_t>(columns), 0.0), where_(columns, 0), full_(columns, 0) {}
+  void add_scalar(int j, double v) {
+    touch(j);
+    acc_[9 * static_cast<std::size_t>(j)] += v;
+  }
+  void add_full(int j, double w, const double* v) {
+    touch(j);
+    double* out = acc_.data() + 9 * static_cast<std::size_t>(j);
+    if (!full_[j]) {  // until now a multiple of I3, kept in out[0]
+      full_[j] = 1;
+      out[4] = out[8] = out[0];
+    }
+    for (int i = 0; i < 9; ++i) out[i] += w * v[i];
+  }
+  void add(int j, double w, const double* v, bool full) { full ? add_full(j, w, v) : add_scalar(j, w * v[0]); }
+  /// Calls emit(j, full, values) for the touched columns in ascending order, and clears them.
+  template <class Emit>
+  void flush(Emit&& emit) {
+    std::sort(touched_.begin(), touched_.end());
+    for (int j : touched_) {
+      double* out = acc_.data() + 9 * static_cast<std::size_t>(j);
+      emit(j, full_[j] != 0, out);
+      std::fill(out, out + 9, 0.0);
+      where_[j] = 0, full_[j] = 0;
+    }
+    touched_.clear();
+  }
+
+ private:
+  void touch(int j) {
+    if (!where_[j]) where_[j] = 1, touched_.push_back(j);
+  }
+  std::vector<double> acc_;
+  std::vector<char> where_, full_;
+  std::vector<int> touched_;
+};
+
 /// C = R A P for block matrices, P and R given by block weights (R = Pᵀ); a coarse block is
-/// full where a full fine block contributes to it.
-void galerkin_product(const BlockMatrix& a, const WeightRows& p, const WeightRows& r, int coarse_blocks,
+/// full where a full fine block contributes to it. Each product's rows are split over the
+/// threads.
+void galerkin_product(const BlockMatrix& a, const WeightRows& p, const WeightRows& r, int coarse_blocks, int threads,
                       BlockMatrix& c) {
   const int fine = a.size();
-  // AP by rows, each entry a 3x3 block with a fullness flag.
-  std::vector<int> ap_first{0}, ap_col;
-  std::vector<double> ap_value;  // 9 per entry
-  std::vector<char> ap_full;
-  std::vector<double> acc(9 * static_cast<std::size_t>(coarse_blocks), 0.0);
-  std::vector<int> where(coarse_blocks, -1);
-  std::vector<char> full(coarse_blocks, 0);
-  std::vector<int> touched;
-  for (int b = 0; b < fine; ++b) {
-    touched.clear();
-    const double* v = a.row_values(b);
-    for (int k = a.row_first(b); k < a.row_end(b); ++k) {
-      const bool is_full = k >= a.row_full_first(b);
-      const int f = a.col(k);
-      for (int q = p.first[f]; q < p.first[f + 1]; ++q) {
-        const int J = p.col[q];
-        const double w = p.weight[q];
-        if (where[J] < 0) where[J] = 0, touched.push_back(J);
-        double* out = acc.data() + 9 * static_cast<std::size_t>(J);
-        if (is_full) {
-          for (int i = 0; i < 9; ++i) out[i] += w * v[i];
-          full[J] = 1;
-        } else {
-          out[0] += w * v[0], out[4] += w * v[0], out[8] += w * v[0];
-        }
+  threads = std::max(1, std::min(threads, 2));
+  // AP by rows, in one part per thread.
+  std::vector<BlockRows> ap(threads);
+  const int ap_split = threads == 1 ? fine : fine / 2;
+  run_chunks(threads, [&](int t) {
+    RowAccumulator acc(coarse_blocks);
+    BlockRows& out = ap[t];
+    for (int b = t == 0 ? 0 : ap_split, end = t == 0 ? ap_split : fine; b < end; ++b) {
+      const double* v = a.row_values(b);
+      for (int k = a.row_first(b); k < a.row_end(b); ++k) {
+        const bool full = k >= a.row_full_first(b);
+        const int f = a.col(k);
+        for (int q = p.first[f]; q < p.first[f + 1]; ++q) acc.add(p.col[q], p.weight[q], v, full);
+        v += full ? 9 : 1;
       }
-      v += is_full ? 9 : 1;
+      acc.flush([&](int j, bool full, const double* value) {
+        out.col.push_back(j);
+        out.full.push_back(full);
+        out.value_at.push_back(out.values.size());
+        out.values.insert(out.values.end(), value, value + (full ? 9 : 1));
+      });
+      out.first.push_back(static_cast<int>(out.col.size()));
     }
-    for (int J : touched) {
-      ap_col.push_back(J);
-      ap_full.push_back(full[J]);
-      double* out = acc.data() + 9 * static_cast<std::size_t>(J);
-      ap_value.insert(ap_value.end(), out, out + 9);
-      std::fill(out, out + 9, 0.0);
-      where[J] = -1, full[J] = 0;
+  });
+  // Rᵀ(AP) by coarse rows, in one matrix per thread, then joined.
+  std::vector<BlockMatrix> part(threads);
+  const int r_split = threads == 1 ? coarse_blocks : coarse_blocks / 2;
+  run_chunks(threads, [&](int t) {
+    RowAccumulator acc(coarse_blocks);
+    BlockMatrix& out = part[t];
+    std::vector<std::pair<int, std::vector<double>>> fulls;
+    for (int I = t == 0 ? 0 : r_split, end = t == 0 ? r_split : coarse_blocks; I < end; ++I) {
+      for (int q = r.first[I]; q < r.first[I + 1]; ++q) {
+        const int b = r.col[q];
+        const BlockRows& rows = ap[b < ap_split ? 0 : 1];
+        const int row = b < ap_split ? b : b - ap_split;
+        for (int k = rows.first[row]; k < rows.first[row + 1]; ++k)
+          acc.add(rows.col[k], r.weight[q], rows.values.data() + rows.value_at[k], rows.full[k]);
+      }
+      out.begin_row();
+      std::vector<int> full_cols;
+      std::vector<double> full_values;
+      acc.flush([&](int j, bool full, const double* value) {
+        if (!full) out.add_scalar(j, value[0]);
+        else full_cols.push_back(j), full_values.insert(full_values.end(), value, value + 9);
+      });
+      out.start_full();
+      for (std::size_t i = 0; i < full_cols.size(); ++i) out.add_full(full_cols[i], full_values.data() + 9 * i);
+      out.end_row();
     }
-    ap_first.push_back(static_cast<int>(ap_col.size()));
-  }
-  // Rᵀ(AP) by coarse rows.
-  c.clear();
-  for (int I = 0; I < coarse_blocks; ++I) {
-    touched.clear();
-    for (int q = r.first[I]; q < r.first[I + 1]; ++q) {
-      const int b = r.col[q];
-      const double w = r.weight[q];
-      for (int k = ap_first[b]; k < ap_first[b + 1]; ++k) {
-        const int J = ap_col[k];
-        if (where[J] < 0) where[J] = 0, touched.push_back(J);
-        double* out = acc.data() + 9 * static_cast<std::size_t>(J);
-        const double* in = ap_value.data() + 9 * static_cast<std::size_t>(k);
-        for (int i = 0; i < 9; ++i) out[i] += w * in[i];
-        full[J] |= ap_full[k];
+  });
+  c = std::move(part[0]);
+  for (int t = 1; t < threads; ++t) c.append_rows(part[t]);
+}
+
+/// Fills level.part and level.separator: the first half of the nodes, the second half less the
+/// separator (its nodes coupled to a block of the first half). Left empty when the separator
+/// would hold more than an eighth of the nodes (a node order without locality).
+template <class LevelT>
+void split_in_two(LevelT& level) {
+  const int n = level.num_nodes(), half = n / 2;
+  std::vector<int> node_of_block(level.num_blocks());
+  for (int i = 0; i < n; ++i)
+    for (int k = level.node_first[i]; k < level.node_first[i + 1]; ++k) node_of_block[level.node_block[k]] = i;
+  // Coupled either way: a row of the node reads the first half, or a row of the first half
+  // reads the node.
+  std::vector<char> coupled(n, 0);
+  for (int i = 0; i < n; ++i)
+    for (int k = level.node_first[i]; k < level.node_first[i + 1]; ++k) {
+      const int b = level.node_block[k];
+      for (int e = level.a->row_first(b); e < level.a->row_end(b); ++e) {
+        const int j = node_of_block[level.a->col(e)];
+        if (i < half && j >= half) coupled[j] = 1;
+        if (i >= half && j < half) coupled[i] = 1;
       }
     }
-    std::sort(touched.begin(), touched.end());
-    c.begin_row();
-    for (int J : touched)
-      if (!full[J]) c.add_scalar(J, acc[9 * static_cast<std::size_t>(J)]);
-    c.start_full();
-    for (int J : touched)
-      if (full[J]) c.add_full(J, acc.data() + 9 * static_cast<std::size_t>(J));
-    c.end_row();
-    for (int J : touched) {
-      double* out = acc.data() + 9 * static_cast<std::size_t>(J);
-      std::fill(out, out + 9, 0.0);
-      where[J] = -1, full[J] = 0;
-    }
+  std::vector<int> separator;
+  for (int i = half; i < n; ++i)
+    if (coupled[i]) separator.push_back(i);
+  if (separator.size() > static_cast<std::size_t>(n / 8)) return;
+  level.part[0].resize(half);
+  for (int i = 0; i < half; ++i) level.part[0][i] = i;
+  level.part[1].clear();
+  std::size_t next = 0;
+  for (int i = half; i < n; ++i) {
+    if (next < separator.size() && separator[next] == i) ++next;
+    else level.part[1].push_back(i);
   }
+  level.separator = std::move(separator);
 }
 
 }  // namespace
@@ -282,7 +357,7 @@ void BlockMultigrid::build(const BlockMatrix& a) {
       f.prolongation.end_row();
     }
     f.restriction = transpose(f.prolongation, c->num_blocks());
-    galerkin_product(*f.a, f.prolongation, f.restriction, c->num_blocks(), c->own);
+    galerkin_product(*f.a, f.prolongation, f.restriction, c->num_blocks(), options_.threads, c->own);
     c->a = &c->own;
     levels_.push_back(std::move(c));
   }
@@ -290,6 +365,10 @@ void BlockMultigrid::build(const BlockMatrix& a) {
   for (auto& level : levels_) {
     const std::size_t n = 3 * static_cast<std::size_t>(level->num_blocks());
     level->x.assign(n, 0.0), level->b.assign(n, 0.0), level->residual.assign(n, 0.0);
+    int largest = 0;
+    for (int i = 0; i < level->num_nodes(); ++i) largest = std::max(largest, level->node_first[i + 1] - level->node_first[i]);
+    for (auto& r : level->node_residual) r.assign(3 * static_cast<std::size_t>(largest), 0.0);
+    if (options_.threads > 1 && level.get() != levels_.back().get()) split_in_two(*level);
   }
   const BlockMatrix::Scalar coarsest = levels_.back()->a->to_scalar();
   coarsest_.analyze(coarsest);
@@ -301,29 +380,76 @@ void BlockMultigrid::refresh_fine(const BlockMatrix& a) {
   if (levels_.size() > 1) levels_.front()->invert_nodes();
 }
 
+namespace {
+
+/// x_node += ω D⁻¹ (b − A x)_node for a node of M blocks (M = 0: any number, m).
+/// `r` holds 3 m entries (a node of curve vertices can have any number of 𝐇 blocks).
+template <int M, bool kForward>
+inline void relax_node(const BlockMatrix& a, const int* blocks, int m, const double* inverse, const double* b, double* x,
+                       double* r) {
+  const int count = M > 0 ? M : m;
+  double ax[3];
+  for (int s = 0; s < count; ++s) {
+    const int t = kForward ? s : count - 1 - s;
+    if (kForward) a.row_product(blocks[t], x, ax);
+    else a.row_product_descending(blocks[t], x, ax);
+    for (int c = 0; c < 3; ++c) r[3 * t + c] = b[3 * blocks[t] + c] - ax[c];
+  }
+  const int n = 3 * count;
+  for (int t = 0; t < count; ++t)
+    for (int c = 0; c < 3; ++c) {
+      const double* row = inverse + (3 * t + c) * n;
+      double d = 0;
+      for (int j = 0; j < n; ++j) d += row[j] * r[j];
+      x[3 * blocks[t] + c] += kSmoothingWeight * d;
+    }
+}
+
+}  // namespace
+
 void BlockMultigrid::smooth(Level& level, const double* b, double* x, bool forward) {
   const BlockMatrix& a = *level.a;
-  const int n = level.num_nodes();
-  double r[9], ax[3];
-  for (int s = 0; s < n; ++s) {
-    const int i = forward ? s : n - 1 - s;
+  // A node's blocks are the common pair of a position and its 𝐇, or any number of 𝐇 blocks on
+  // curves. The reverse sweep reads each row from its end (row_product_descending).
+  auto relax = [&](int i, double* r) {
     const int first = level.node_first[i], m = level.node_first[i + 1] - first;
-    for (int t = 0; t < m; ++t) {
-      const int blk = level.node_block[first + t];
-      a.row_product(blk, x, ax);
-      for (int c = 0; c < 3; ++c) r[3 * t + c] = b[3 * blk + c] - ax[c];
+    const int* blocks = level.node_block.data() + first;
+    const double* inverse = level.inverse.data() + level.inverse_first[i];
+    if (forward) {
+      if (m == 2) relax_node<2, true>(a, blocks, m, inverse, b, x, r);
+      else relax_node<0, true>(a, blocks, m, inverse, b, x, r);
+    } else {
+      if (m == 2) relax_node<2, false>(a, blocks, m, inverse, b, x, r);
+      else relax_node<0, false>(a, blocks, m, inverse, b, x, r);
     }
-    const double* inv = level.inverse.data() + level.inverse_first[i];
-    for (int t = 0; t < m; ++t) {
-      const int blk = level.node_block[first + t];
-      for (int c = 0; c < 3; ++c) {
-        const double* row = inv + (3 * t + c) * 3 * m;
-        double d = 0;
-        for (int j = 0; j < 3 * m; ++j) d += row[j] * r[j];
-        x[3 * blk + c] += kSmoothingWeight * d;
-      }
-    }
+  };
+  auto sweep = [&](const std::vector<int>& nodes, double* r) {
+    if (forward) for (int i : nodes) relax(i, r);
+    else for (auto it = nodes.rbegin(); it != nodes.rend(); ++it) relax(*it, r);
+  };
+  if (level.part[0].empty()) {
+    const int n = level.num_nodes();
+    double* r = level.node_residual[0].data();
+    if (forward) for (int i = 0; i < n; ++i) relax(i, r);
+    else for (int i = n - 1; i >= 0; --i) relax(i, r);
+    return;
   }
+  if (!forward) sweep(level.separator, level.node_residual[0].data());
+  run_chunks(2, [&](int c) { sweep(level.part[c], level.node_residual[c].data()); });
+  if (forward) sweep(level.separator, level.node_residual[0].data());
+}
+
+void BlockMultigrid::residual(const Level& level, const double* b, const double* x, double* out) const {
+  const int n = level.num_blocks();
+  auto rows = [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      double ax[3];
+      level.a->row_product(k, x, ax);
+      for (int c = 0; c < 3; ++c) out[3 * k + c] = b[3 * k + c] - ax[c];
+    }
+  };
+  if (level.part[0].empty()) rows(0, n);
+  else run_chunks(2, [&](int c) { c == 0 ? rows(0, n / 2) : rows(n / 2, n); });
 }
 
 void BlockMultigrid::cycle(std::size_t l, const double* b, double* x) {
@@ -335,8 +461,7 @@ void BlockMultigrid::cycle(std::size_t l, const double* b, double* x) {
   }
   std::fill(x, x + n, 0.0);
   for (int s = 0; s < options_.smoothing_steps; ++s) smooth(level, b, x, true);
-  level.a->multiply(x, level.residual.data());
-  for (std::size_t k = 0; k < n; ++k) level.residual[k] = b[k] - level.residual[k];
+  residual(level, b, x, level.residual.data());
   Level& coarse = *levels_[l + 1];
   const WeightRows& r = level.restriction;
   for (int I = 0; I < r.rows(); ++I) {

@@ -10,8 +10,10 @@
 //   Jacobi step of the mesh graph's Laplacian, the same weights for all six unknowns of a node:
 //   smooth fields on the surface are interpolated by smooth fields.
 // - Coarse matrices are Galerkin products PᵀAP, in the fine matrix's shape (block_matrix.h).
-// - Smoothing: Gauss–Seidel over nodes, each node's whole block (3 to 9 unknowns) solved
-//   exactly. Pointwise smoothing of a position unknown alone cannot work: in the stiff regime
+// - Smoothing: symmetric Gauss–Seidel over nodes, each node's whole block solved exactly. On
+//   two threads the nodes are cut in two halves at the middle of their order, and the nodes of
+//   the second half coupled to the first (a separator) are relaxed after the two halves, which
+//   are then independent: the same Gauss–Seidel, in another order. Pointwise smoothing of a position unknown alone cannot work: in the stiff regime
 //   a position and the curvature at the same vertex are coupled much more strongly than
 //   either is to itself.
 // - The coarsest level is factored by UMFPACK.
@@ -42,6 +44,7 @@ class BlockMultigrid {
     int smoothing_steps = 2;      // Gauss–Seidel sweeps before and after the coarse correction
     int coarsest_blocks = 1500;   // stop coarsening at this size (factored directly)
     int max_levels = 12;
+    int threads = 1;              // 1 or 2: sweeps and products split in two decoupled halves
   };
 
   explicit BlockMultigrid(MultigridNodes nodes) : BlockMultigrid(std::move(nodes), Options{}) {}
@@ -67,6 +70,8 @@ class BlockMultigrid {
  private:
   struct Level;
   void smooth(Level& level, const double* b, double* x, bool forward);
+  /// out = b − A x on `level`.
+  void residual(const Level& level, const double* b, const double* x, double* out) const;
   void cycle(std::size_t l, const double* b, double* x);
 
   MultigridNodes nodes_;

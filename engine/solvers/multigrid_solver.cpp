@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "engine/core/errors.h"
+#include "engine/core/parallel.h"
 
 namespace subflow {
 namespace {
@@ -31,7 +32,12 @@ void MultigridSolver::rebuild(MultigridReport& report) {
 bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, MultigridReport& report,
                               double* initial_residual) {
   const Gmres::Operator apply = [this](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
-    a_.multiply(v.data(), out.data());
+    const int n = a_.size();
+    auto rows = [&](int begin, int end) {
+      for (int b = begin; b < end; ++b) a_.row_product(b, v.data(), out.data() + 3 * b);
+    };
+    if (options_.multigrid.threads > 1) run_chunks(2, [&](int c) { c == 0 ? rows(0, n / 2) : rows(n / 2, n); });
+    else rows(0, n);
   };
   const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
                                               Eigen::Ref<Eigen::VectorXd> out) { multigrid_.apply(v.data(), out.data()); };

@@ -23,7 +23,7 @@ struct MultigridSolverOptions {
   double tolerance = 1e-10;  // ‖b − A x‖ ≤ tolerance ‖b‖
   int max_iterations = 150;  // GMRES iterations before the coarse levels are rebuilt (or, fresh, it fails)
   int restart = 40;
-  BlockMultigrid::Options multigrid;
+  BlockMultigrid::Options multigrid;  // its `threads` also splits GMRES's products
 };
 
 struct MultigridReport {

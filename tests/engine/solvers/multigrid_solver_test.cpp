@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <utility>
 
 #include "engine/fem/knot_geometry.h"
 #include "engine/flow/flow_run.h"
@@ -46,6 +47,17 @@ struct SheetSystem {
     }
     nodes.edges = pattern.edges;
     return nodes;
+  }
+  /// ‖x − reference‖ / ‖reference‖ over the position blocks and over the 𝐇 blocks.
+  std::pair<double, double> relative_errors(const Eigen::VectorXd& x, const Eigen::VectorXd& reference) const {
+    double dx = 0, nx = 0, dy = 0, ny = 0;
+    const MultigridNodes n = nodes();
+    for (int B = 0; B < pattern.num_blocks; ++B) {
+      const bool position = n.block_is_position[B];
+      (position ? dx : dy) += (x - reference).segment<3>(3 * B).squaredNorm();
+      (position ? nx : ny) += reference.segment<3>(3 * B).squaredNorm();
+    }
+    return {std::sqrt(dx / nx), std::sqrt(dy / ny)};
   }
   ControlMesh mesh;
   Topology topology;
@@ -111,12 +123,7 @@ TEST(MultigridSolver, SolvesTheWillmoreSystemLikeTheDirectSolver) {
   for (int v = 0; v < s.mesh.num_vertices(); ++v)
     if (s.pattern.x_block[v] >= 0) x.segment<3>(3 * s.pattern.x_block[v]) = s.mesh.positions.row(v).transpose();
   const MultigridReport r = solver.solve(a, b, x);
-  double dx = 0, nx = 0, dy = 0, ny = 0;
-  for (int B = 0; B < s.pattern.num_blocks; ++B) {
-    const bool position = s.nodes().block_is_position[B];
-    (position ? dx : dy) += (x - direct).segment<3>(3 * B).squaredNorm();
-    (position ? nx : ny) += direct.segment<3>(3 * B).squaredNorm();
-  }
+  const auto [position_error, curvature_error] = s.relative_errors(x, direct);
 
   EXPECT_GE(solver.multigrid().num_levels(), 3);
   EXPECT_LT(solver.multigrid().level_blocks(1), solver.multigrid().level_blocks(0) / 4);
@@ -125,8 +132,8 @@ TEST(MultigridSolver, SolvesTheWillmoreSystemLikeTheDirectSolver) {
   // The positions agree with the direct solution to 1e-8 (measured 2.7e-10); 𝐇 to 1e-4
   // (measured 6.7e-6): its rough tangential part is held only by the mass matrix, the system's
   // weakest direction, where a residual of 1e-10 leaves the most error in either solution.
-  EXPECT_LT(std::sqrt(dx / nx), 1e-8);
-  EXPECT_LT(std::sqrt(dy / ny), 1e-4);
+  EXPECT_LT(position_error, 1e-8);
+  EXPECT_LT(curvature_error, 1e-4);
   // Multigrid's convergence, about independent of the mesh size (measured here 35; 19–32 from
   // the same start on the seed's Fig. 1, 6 and 7 sheets).
   EXPECT_LE(r.iterations, 50);
@@ -134,6 +141,37 @@ TEST(MultigridSolver, SolvesTheWillmoreSystemLikeTheDirectSolver) {
   const MultigridReport again = solver.solve(a, b, x);
   EXPECT_FALSE(again.rebuilt);
   EXPECT_LE(again.iterations, 1);
+}
+
+TEST(MultigridSolver, TwoThreadsSolveLikeOne) {
+  SheetSystem s(40, 1e-4);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>& a = s.stepper.matrix();
+  const Eigen::VectorXd& b = s.stepper.rhs();
+  MultigridSolverOptions one, two;
+  one.multigrid.coarsest_blocks = two.multigrid.coarsest_blocks = 100;
+  two.multigrid.threads = 2;
+  MultigridSolver serial(s.nodes(), one), parallel(s.nodes(), two);
+  Eigen::VectorXd x, y;
+  const MultigridReport r1 = serial.solve(a, b, x);
+  const MultigridReport r2 = parallel.solve(a, b, y);
+  EXPECT_LE(r2.residual, 1e-10);
+  // The halves of each sweep are independent, so two threads run a Gauss–Seidel in another
+  // order: about as many iterations, and the same solution to the tolerance.
+  EXPECT_LE(std::abs(r1.iterations - r2.iterations), 5);
+  const auto [position_error, curvature_error] = s.relative_errors(y, x);
+  EXPECT_LT(position_error, 1e-8);
+  EXPECT_LT(curvature_error, 1e-4);
+  // No race: the same V-cycle twice gives the same bits.
+  BlockMultigrid::Options options = two.multigrid;
+  BlockMultigrid multigrid(s.nodes(), options);
+  std::vector<int> source;
+  const BlockMatrix blocks = BlockMatrix::from_scalar(a, source);
+  multigrid.build(blocks);
+  Eigen::VectorXd z1(b.size()), z2(b.size());
+  multigrid.apply(b.data(), z1.data());
+  multigrid.apply(b.data(), z2.data());
+  EXPECT_EQ((z1 - z2).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(z1.norm(), 0);
 }
 
 }  // namespace
