@@ -108,13 +108,15 @@ struct WillmoreSetup {
   WillmoreStepper stepper;
 };
 
-/// Willmore steps at the seed's Table 5 sizes. The first step (which factors the system) runs
-/// before the timing; the timed steps continue the flow and refine the kept factors,
-/// refactoring when they go stale — the per-step cost a run sees. BM_WillmoreFactorize times
-/// one fresh factorisation. At the Fig. 7 size LU's factors would not fit: the steps are solved
-/// by multigrid-preconditioned GMRES, its hierarchy rebuilt when the kept one converges too slowly.
-void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads) {
+/// Willmore steps at the seed's Table 5 sizes. The first step (which builds the multigrid
+/// hierarchy, or factors the system) runs before the timing; the timed steps continue the
+/// flow with the kept hierarchy (or factors), rebuilt when they go stale — the per-step cost a
+/// run sees. BM_WillmoreFactorize times one fresh LU factorisation.
+/// `solver`: the stepper's choice by default (multigrid at all three sizes), or LU to compare.
+void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads,
+                     WillmoreSolver solver = WillmoreSolver::Automatic) {
   WillmoreSetup w(size);
+  w.stepper.set_solver(solver);
   w.stepper.set_threads(threads);
   std::vector<KnotGeometry> geometry;
   Points X = w.mesh.positions;
@@ -144,6 +146,8 @@ BENCHMARK_CAPTURE(BM_WillmoreStep, fig1, bench::kFig1, 1)->Unit(benchmark::kMill
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6, bench::kFig6, 1)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig7, bench::kFig7, 1)->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig7_2threads, bench::kFig7, 2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig1_lu, bench::kFig1, 1, WillmoreSolver::DirectLu)->Unit(benchmark::kMillisecond)->Iterations(20);
+BENCHMARK_CAPTURE(BM_WillmoreStep, fig6_lu, bench::kFig6, 1, WillmoreSolver::DirectLu)->Unit(benchmark::kMillisecond)->Iterations(20);
 // Knot geometry and assembly on two threads (FlowContext::threads); wall time, the solve stays on one.
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig1_2threads, bench::kFig1, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6_2threads, bench::kFig6, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();

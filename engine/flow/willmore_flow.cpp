@@ -227,6 +227,9 @@ SolveReport WillmoreStepper::solve(Points& X) {
   } else {
     previous_ = solution_;
   }
+  if (!multigrid_ && (solver_choice_ == WillmoreSolver::Multigrid ||
+                      (solver_choice_ == WillmoreSolver::Automatic && 3 * pattern_.num_blocks >= kMultigridFromUnknowns)))
+    start_multigrid();
   if (multigrid_) return solve_by_multigrid(X);
   // The stale factors precondition through the rotations that take each vertex's normal at
   // the last factorisation to its normal now: most of what changes in the system while the
@@ -244,10 +247,10 @@ SolveReport WillmoreStepper::solve(Points& X) {
   try {
     lu = solver_.solve(A_, rhs_, solution_);
   } catch (const CapacityError&) {
-    // LU factors beyond the memory limit (the seed's Fig. 7 size): multigrid from now on.
-    MultigridSolverOptions options;
-    options.multigrid.threads = std::min(threads_, 2);
-    multigrid_ = std::make_unique<MultigridSolver>(multigrid_nodes(), options);
+    if (solver_choice_ == WillmoreSolver::DirectLu)
+      throw InvalidInputError("/mesh", "the mesh is too large for the Willmore flow's direct solver");
+    // LU factors beyond the memory limit: multigrid from now on.
+    start_multigrid();
     return solve_by_multigrid(X);
   } catch (const NumericalError&) {
     if (shifted_) throw;
@@ -284,8 +287,26 @@ MultigridNodes WillmoreStepper::multigrid_nodes() const {
   return nodes;
 }
 
+void WillmoreStepper::start_multigrid() {
+  MultigridSolverOptions options;
+  options.multigrid.threads = std::min(threads_, 2);
+  multigrid_ = std::make_unique<MultigridSolver>(multigrid_nodes(), options);
+}
+
 SolveReport WillmoreStepper::solve_by_multigrid(Points& X) {
-  const MultigridReport mg = multigrid_->solve(A_, rhs_, solution_);
+  MultigridReport mg;
+  try {
+    mg = multigrid_->solve(A_, rhs_, solution_);
+  } catch (const NumericalError&) {
+    if (shifted_) throw;
+    // A singular system (linearly dependent limit bases, see solve()): shifted, and the
+    // hierarchy built afresh from the shifted matrix.
+    shifted_ = true;
+    add_diagonal_shift();
+    multigrid_->invalidate();
+    solution_ = previous_;
+    mg = multigrid_->solve(A_, rhs_, solution_);
+  }
   SolveReport report;
   report.iterations = mg.iterations;
   report.residual = mg.residual;

@@ -22,17 +22,18 @@
 // curve sides without one 𝐇 = 0 (the Navier condition of ENGINE.md §6.2, not the literal zero
 // co-normal). The element matrices are computed in willmore_element.h.
 //
-// Solved by UMFPACK's sparse LU, the factors kept across steps and refined against each new
-// matrix (StaleLuSolver, GMRES): the system drifts slowly with the geometry, so most steps cost
-// a few triangular solves. The kept factors are applied through per-vertex rotations from the
+// Small systems are solved by UMFPACK's sparse LU, the factors kept across steps and refined
+// against each new matrix (StaleLuSolver, GMRES): the system drifts slowly with the geometry,
+// so most steps cost a few triangular solves. The kept factors are applied through per-vertex rotations from the
 // normals they were made with to the current ones, which keeps them useful while the surface
 // bends (on the Fig. 6 benchmark: 2 factorisations in 20 steps instead of 7). (The seed uses
 // plain GMRES; incomplete-LU preconditioned BiCGSTAB and GMRES stalled or needed 50–100
 // iterations on this indefinite system beyond small meshes. Treating D explicitly, with 𝐇 of
 // the last step, saves a third of the assembly but is unstable: tangential control-point
-// motion feeds back into the discrete H at a rate of order τ/h⁴.) Systems whose LU factors
-// would exceed the solver's memory limit (the seed's Fig. 7 size: 13 GB) are solved by
-// multigrid-preconditioned GMRES instead (multigrid_solver.h).
+// motion feeds back into the discrete H at a rate of order τ/h⁴.) Systems from a few thousand
+// unknowns on, and any whose LU factors would exceed the solver's memory limit (the seed's
+// Fig. 7 size: 13 GB), are solved by multigrid-preconditioned GMRES instead
+// (multigrid_solver.h), faster from about 4000 unknowns on.
 
 #include <Eigen/SparseCore>
 #include <memory>
@@ -73,8 +74,17 @@ struct WillmorePattern {
 WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& table, Pieces pieces,
                                        std::vector<ConormalSide> sides);
 
+/// The linear solver of the Willmore steps. Automatic: multigrid from kMultigridFromUnknowns
+/// unknowns, LU below (and multigrid if LU's factors would exceed its memory limit).
+enum class WillmoreSolver { Automatic, DirectLu, Multigrid };
+
 class WillmoreStepper {
  public:
+  /// Measured on bent hybrid sheets, τ = 1e-4, per step after the first two: LU is faster at
+  /// 2.2k unknowns (15 against 27 ms), multigrid from 5k (28 against 55 ms; 74 against 278 ms
+  /// at 11.6k; 71 against 96 ms on the seed's Fig. 1 sheet, 151 against 313 ms on Fig. 6).
+  static constexpr int kMultigridFromUnknowns = 4000;
+
   WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver = {});
 
   /// Assembles on `threads` threads from now on, in element bands (element_bands.h); the
@@ -90,7 +100,9 @@ class WillmoreStepper {
   const Eigen::VectorXd& rhs() const { return rhs_; }
   /// Fresh LU factorisations so far (the other steps refined stale factors).
   int factorizations() const { return solver_.factorizations(); }
-  /// True once the system has been found too large for LU and is solved by multigrid.
+  /// Before the first solve: which solver to use (default Automatic).
+  void set_solver(WillmoreSolver choice) { solver_choice_ = choice; }
+  /// True once the steps are solved by multigrid.
   bool uses_multigrid() const { return multigrid_ != nullptr; }
 
  private:
@@ -102,6 +114,7 @@ class WillmoreStepper {
   /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
   void add_diagonal_shift();
   MultigridNodes multigrid_nodes() const;
+  void start_multigrid();
   SolveReport solve_by_multigrid(Points& X);
   /// Copies the solution's positions into X. \throws NumericalError if it is not finite.
   void write_positions(Points& X) const;
@@ -116,6 +129,7 @@ class WillmoreStepper {
   StaleLuSolver solver_;
   std::unique_ptr<MultigridSolver> multigrid_;  // instead of solver_ once LU's factors do not fit
   int threads_ = 1;
+  WillmoreSolver solver_choice_ = WillmoreSolver::Automatic;
   ElementBands bands_;                            // one band per thread
   std::vector<WillmoreElementMatrices> element_;  // one per thread
   std::vector<int> block_vertex_;  // the control vertex of each block of unknowns

@@ -43,6 +43,8 @@ class MultigridSolver {
   /// \throws NumericalError if the iterations do not reach the tolerance even with a fresh
   ///         hierarchy, or a node block or the coarsest matrix is singular.
   MultigridReport solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  /// The next solve builds the hierarchy afresh (after the caller changed the matrix itself).
+  void invalidate() { stale_ = true; }
   int builds() const { return builds_; }
   const BlockMultigrid& multigrid() const { return multigrid_; }
 

@@ -317,6 +317,31 @@ TEST(WillmoreFlow, AMeshTooLargeForTheDirectSolverIsSolvedByMultigrid) {
   EXPECT_LT((X - Y).cwiseAbs().maxCoeff(), 1e-7);
 }
 
+/// With LU asked for, a system too large for it is a job error at /mesh naming the cause.
+TEST(WillmoreFlow, TheDirectSolverAskedForRefusesASystemTooLargeForIt) {
+  const ControlMesh m = corpus::polar_disk(12, 3, 1.0);
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, surface_pieces(t), {});
+  StaleLuOptions tiny;
+  tiny.max_factor_bytes = 1000;
+  WillmoreStepper stepper(ft.basis, pattern, tiny);
+  stepper.set_solver(WillmoreSolver::DirectLu);
+  std::vector<KnotGeometry> geometry;
+  Points X = m.positions;
+  X.col(2) = 0.1 * X.col(0).cwiseProduct(X.col(1));
+  evaluate_knot_geometry(ft.basis, X, geometry);
+  stepper.assemble(geometry, X, 1e-3);
+  try {
+    stepper.solve(X);
+    FAIL() << "the step was solved";
+  } catch (const InvalidInputError& e) {
+    EXPECT_EQ(e.pointer(), "/mesh");
+    EXPECT_NE(std::string(e.what()).find("too large"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(stepper.uses_multigrid());
+}
+
 /// A regular quad torus (every vertex valence 4, so no extraordinary points) whose Catmull–Clark
 /// limit points lie on the torus of radii R, r: control points fitted through the regular limit
 /// stencil (4/9 centre, 1/9 edge, 1/36 diagonal neighbours) by Richardson iteration.
