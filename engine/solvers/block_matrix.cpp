@@ -1,16 +1,22 @@
 #include "engine/solvers/block_matrix.h"
 
 #include <stdexcept>
+#include <type_traits>
 #include <string>
+
+// The row products' vector values never cross a call (block_matrix.h); GCC's note about their
+// ABI without AVX comes at the end of this file, where the templates are instantiated.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace subflow {
 
-BlockMatrix BlockMatrix::from_scalar(const Scalar& a, std::vector<int>& source) {
+template <class T>
+BasicBlockMatrix<T> BasicBlockMatrix<T>::from_scalar(const Scalar& a, std::vector<int>& source) {
   if (a.rows() != a.cols() || a.rows() % 3 != 0 || !a.isCompressed())
     throw std::invalid_argument("BlockMatrix: a compressed square matrix of 3x3 blocks is expected");
   const int* outer = a.outerIndexPtr();
   const int* inner = a.innerIndexPtr();
-  BlockMatrix m;
+  BasicBlockMatrix m;
   source.clear();
   std::vector<int> full_offsets;  // offsets within the scalar rows of this block row's full blocks
   std::vector<int> full_cols;
@@ -47,11 +53,13 @@ BlockMatrix BlockMatrix::from_scalar(const Scalar& a, std::vector<int>& source) 
       k += count;
     }
     m.start_full();
-    static constexpr double kZeros[9] = {};
+    static constexpr double kZeros[kFullValues] = {};
     for (std::size_t i = 0; i < full_cols.size(); ++i) {
       m.add_full(full_cols[i], kZeros);
-      for (int r = 0; r < 3; ++r)
-        for (int j = 0; j < 3; ++j) source.push_back(outer[3 * b + r] + full_offsets[i] + j);
+      for (int j = 0; j < 3; ++j) {  // column j: rows 0–2, then the padding (no source)
+        for (int r = 0; r < 3; ++r) source.push_back(outer[3 * b + r] + full_offsets[i] + j);
+        source.push_back(-1);
+      }
     }
     m.end_row();
   }
@@ -59,44 +67,87 @@ BlockMatrix BlockMatrix::from_scalar(const Scalar& a, std::vector<int>& source) 
   return m;
 }
 
-void BlockMatrix::gather(const double* scalar_values, const std::vector<int>& source) {
-  for (std::size_t k = 0; k < values_.size(); ++k) values_[k] = scalar_values[source[k]];
+template <class T>
+void BasicBlockMatrix<T>::gather(const double* scalar_values, const std::vector<int>& source) {
+  for (std::size_t k = 0; k < values_.size(); ++k) values_[k] = source[k] >= 0 ? static_cast<T>(scalar_values[source[k]]) : T(0);
 }
 
-void BlockMatrix::multiply(const double* x, double* y) const {
-  for (int b = 0, n = size(); b < n; ++b) row_product(b, x, y + 3 * b);
+namespace {
+
+// The products of a range of rows, compiled for AVX2 (four lanes in one register, fused
+// multiply-adds) and for the baseline, chosen at load time.
+template <class T>
+[[gnu::always_inline]] inline void product_rows(const BasicBlockMatrix<T>& a, int begin, int end, const double* b,
+                                                const double* x, double* out) {
+  for (int k = begin; k < end; ++k) {
+    double ax[3];
+    a.row_product(k, x, ax);
+    for (int c = 0; c < 3; ++c) out[3 * k + c] = b ? b[3 * k + c] - ax[c] : ax[c];
+  }
 }
 
-void BlockMatrix::add_block(int b, int c, double* out) const {
-  const double* v = row_values(b);
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+void product_rows_double(const BasicBlockMatrix<double>& a, int begin, int end, const double* b, const double* x, double* out) {
+  product_rows(a, begin, end, b, x, out);
+}
+
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+void product_rows_float(const BasicBlockMatrix<float>& a, int begin, int end, const double* b, const double* x, double* out) {
+  product_rows(a, begin, end, b, x, out);
+}
+
+template <class T>
+void product_rows_cloned(const BasicBlockMatrix<T>& a, int begin, int end, const double* b, const double* x, double* out) {
+  if constexpr (std::is_same_v<T, double>) product_rows_double(a, begin, end, b, x, out);
+  else product_rows_float(a, begin, end, b, x, out);
+}
+
+}  // namespace
+
+template <class T>
+void BasicBlockMatrix<T>::multiply_rows(int begin, int end, const double* x, double* y) const {
+  product_rows_cloned(*this, begin, end, nullptr, x, y);
+}
+
+template <class T>
+void BasicBlockMatrix<T>::residual_rows(int begin, int end, const double* b, const double* x, double* out) const {
+  product_rows_cloned(*this, begin, end, b, x, out);
+}
+
+template <class T>
+void BasicBlockMatrix<T>::add_block(int b, int c, double* out) const {
+  const T* v = row_values(b);
   for (int k = first_[b]; k < full_first_[b]; ++k, ++v)
     if (col_[k] == c) {
       out[0] += *v, out[4] += *v, out[8] += *v;
       return;
     }
-  for (int k = full_first_[b]; k < first_[b + 1]; ++k, v += 9)
+  for (int k = full_first_[b]; k < first_[b + 1]; ++k, v += kFullValues)
     if (col_[k] == c) {
-      for (int i = 0; i < 9; ++i) out[i] += v[i];
+      for (int r = 0; r < 3; ++r)
+        for (int j = 0; j < 3; ++j) out[3 * r + j] += v[4 * j + r];
       return;
     }
 }
 
-BlockMatrix::Scalar BlockMatrix::to_scalar() const {
+template <class T>
+typename BasicBlockMatrix<T>::Scalar BasicBlockMatrix<T>::to_scalar() const {
   std::vector<Eigen::Triplet<double>> t;
   for (int b = 0; b < size(); ++b) {
-    const double* v = row_values(b);
+    const T* v = row_values(b);
     for (int k = first_[b]; k < full_first_[b]; ++k, ++v)
       for (int r = 0; r < 3; ++r) t.emplace_back(3 * b + r, 3 * col_[k] + r, *v);
-    for (int k = full_first_[b]; k < first_[b + 1]; ++k, v += 9)
+    for (int k = full_first_[b]; k < first_[b + 1]; ++k, v += kFullValues)
       for (int r = 0; r < 3; ++r)
-        for (int j = 0; j < 3; ++j) t.emplace_back(3 * b + r, 3 * col_[k] + j, v[3 * r + j]);
+        for (int j = 0; j < 3; ++j) t.emplace_back(3 * b + r, 3 * col_[k] + j, v[4 * j + r]);
   }
   Scalar s(3 * size(), 3 * size());
   s.setFromTriplets(t.begin(), t.end());
   return s;
 }
 
-void BlockMatrix::append_rows(const BlockMatrix& other) {
+template <class T>
+void BasicBlockMatrix<T>::append_rows(const BasicBlockMatrix& other) {
   const int col_offset = static_cast<int>(col_.size());
   const std::size_t value_offset = values_.size();
   for (int b = 0; b < other.size(); ++b) {
@@ -108,12 +159,16 @@ void BlockMatrix::append_rows(const BlockMatrix& other) {
   values_.insert(values_.end(), other.values_.begin(), other.values_.end());
 }
 
-void BlockMatrix::clear() {
+template <class T>
+void BasicBlockMatrix<T>::clear() {
   first_.assign(1, 0);
   full_first_.clear();
   col_.clear();
   value_first_.clear();
   values_.clear();
 }
+
+template class BasicBlockMatrix<double>;
+template class BasicBlockMatrix<float>;
 
 }  // namespace subflow

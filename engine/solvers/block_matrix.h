@@ -5,24 +5,39 @@
 // of three (with three column indices) makes a product read half the bytes of the scalar CSR
 // matrix, and the multigrid levels built from it (block_multigrid.h) keep the same shape.
 //
-// Row b holds its scalar blocks first, then its full blocks (row-major, nine values each).
+// Row b holds its scalar blocks first, then its full blocks (column by column, each column
+// padded to four values, so that a product adds whole columns in vector registers).
+// Values are double for the system itself, float for the multigrid's levels (a preconditioner
+// needs no more, and its sweeps read half the bytes).
 
 #include <Eigen/SparseCore>
 #include <cstddef>
+#include <cstring>
+#include <type_traits>
 #include <vector>
 
 namespace subflow {
 
-class BlockMatrix {
+// The row products work on four lanes of doubles (GCC/Clang vector extensions), compiled for
+// the baseline and for AVX2 by the callers' target clones. GCC notes that such values are
+// passed differently with and without AVX; they never cross a call here (all inline).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+template <class T>
+class BasicBlockMatrix {
  public:
   using Scalar = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  typedef double Lanes __attribute__((vector_size(32)));
+  /// Values of a full block: its three columns, each padded to four lanes with a zero.
+  static constexpr int kFullValues = 12;
 
   /// The block structure of a scalar CSR matrix whose 3x3 blocks are diagonal (scalar blocks,
   /// whose three diagonal entries are equal: the first one is taken) or full, with the three
   /// scalar rows of a block row of equal length, as WillmorePattern builds them; `source`
   /// receives, for each stored value, the index of the scalar value it is read from.
   /// \throws std::invalid_argument if a block is neither.
-  static BlockMatrix from_scalar(const Scalar& a, std::vector<int>& source);
+  static BasicBlockMatrix from_scalar(const Scalar& a, std::vector<int>& source);
 
   /// Rows and columns (in blocks).
   int size() const { return static_cast<int>(first_.size()) - 1; }
@@ -30,49 +45,71 @@ class BlockMatrix {
 
   /// Refills the values from scalar values of the pattern from_scalar() saw.
   void gather(const double* scalar_values, const std::vector<int>& source);
+  /// This matrix with the structure and the values (rounded) of `other`.
+  template <class U>
+  void assign(const BasicBlockMatrix<U>& other) {
+    first_ = other.first_, full_first_ = other.full_first_, col_ = other.col_, value_first_ = other.value_first_;
+    copy_values(other);
+  }
+  /// The values of `other`, of this matrix's structure, rounded.
+  template <class U>
+  void copy_values(const BasicBlockMatrix<U>& other) {
+    values_.resize(other.values_.size());
+    for (std::size_t k = 0; k < values_.size(); ++k) values_[k] = static_cast<T>(other.values_[k]);
+  }
 
   /// y = A x (3 size() entries each, not overlapping).
-  void multiply(const double* x, double* y) const;
-  /// (A x) restricted to block row b.
-  void row_product(int b, const double* x, double out[3]) const {
-    const double* v = values_.data() + value_first_[b];
-    double s0 = 0, s1 = 0, s2 = 0;
-    for (int k = first_[b]; k < full_first_[b]; ++k, ++v) {
-      const double* xc = x + 3 * col_[k];
-      s0 += *v * xc[0];
-      s1 += *v * xc[1];
-      s2 += *v * xc[2];
+  void multiply(const double* x, double* y) const { multiply_rows(0, size(), x, y); }
+  /// The same for block rows begin .. end − 1 (y holds all rows).
+  void multiply_rows(int begin, int end, const double* x, double* y) const;
+  /// out = b − A x on block rows begin .. end − 1.
+  void residual_rows(int begin, int end, const double* b, const double* x, double* out) const;
+  /// (A x) restricted to block row b: four lanes at a time (x, y, z and a spare one), the
+  /// scalar blocks scaling the column block's three entries, the full ones summing their
+  /// columns; two sets of sums (even and odd blocks) halve the chain of dependent additions.
+  [[gnu::always_inline]] void row_product(int b, const double* x, double out[3]) const {
+    const T* v = values_.data() + value_first_[b];
+    Lanes s[2] = {};
+    const int n3 = 3 * size();
+    int k = first_[b];
+    const int full = full_first_[b], end = first_[b + 1];
+    for (; k + 1 < full; k += 2, v += 2) {
+      s[0] += static_cast<double>(v[0]) * load_x(x, 3 * col_[k], n3);
+      s[1] += static_cast<double>(v[1]) * load_x(x, 3 * col_[k + 1], n3);
     }
-    for (int k = full_first_[b]; k < first_[b + 1]; ++k, v += 9) {
-      const double* xc = x + 3 * col_[k];
-      s0 += v[0] * xc[0] + v[1] * xc[1] + v[2] * xc[2];
-      s1 += v[3] * xc[0] + v[4] * xc[1] + v[5] * xc[2];
-      s2 += v[6] * xc[0] + v[7] * xc[1] + v[8] * xc[2];
+    if (k < full) s[0] += static_cast<double>(*v++) * load_x(x, 3 * col_[k++], n3);
+    for (; k + 1 < end; k += 2, v += 2 * kFullValues) {
+      s[0] += full_times(v, x + 3 * col_[k]);
+      s[1] += full_times(v + kFullValues, x + 3 * col_[k + 1]);
     }
-    out[0] = s0, out[1] = s1, out[2] = s2;
+    if (k < end) s[0] += full_times(v, x + 3 * col_[k]);
+    const Lanes sum = s[0] + s[1];
+    out[0] = sum[0], out[1] = sum[1], out[2] = sum[2];
   }
 
   /// The same, reading the row from its end: a sweep over rows in descending order then reads
   /// memory in one descending stream, which the hardware prefetchers follow (rows read forward
   /// in descending order are 4x slower on the Fig. 7 system).
-  void row_product_descending(int b, const double* x, double out[3]) const {
-    const double* v = values_.data() + (b + 1 < size() ? value_first_[b + 1] : values_.size());
-    double s0 = 0, s1 = 0, s2 = 0;
-    for (int k = first_[b + 1] - 1; k >= full_first_[b]; --k) {
-      v -= 9;
-      const double* xc = x + 3 * col_[k];
-      s0 += v[0] * xc[0] + v[1] * xc[1] + v[2] * xc[2];
-      s1 += v[3] * xc[0] + v[4] * xc[1] + v[5] * xc[2];
-      s2 += v[6] * xc[0] + v[7] * xc[1] + v[8] * xc[2];
+  [[gnu::always_inline]] void row_product_descending(int b, const double* x, double out[3]) const {
+    const T* v = values_.data() + (b + 1 < size() ? value_first_[b + 1] : values_.size());
+    Lanes s[2] = {};
+    const int n3 = 3 * size();
+    int k = first_[b + 1] - 1;
+    const int full = full_first_[b], begin = first_[b];
+    for (; k - 1 >= full; k -= 2) {
+      v -= 2 * kFullValues;
+      s[0] += full_times(v + kFullValues, x + 3 * col_[k]);
+      s[1] += full_times(v, x + 3 * col_[k - 1]);
     }
-    for (int k = full_first_[b] - 1; k >= first_[b]; --k) {
-      --v;
-      const double* xc = x + 3 * col_[k];
-      s0 += *v * xc[0];
-      s1 += *v * xc[1];
-      s2 += *v * xc[2];
+    if (k >= full) v -= kFullValues, s[0] += full_times(v, x + 3 * col_[k--]);
+    for (; k - 1 >= begin; k -= 2) {
+      v -= 2;
+      s[0] += static_cast<double>(v[1]) * load_x(x, 3 * col_[k], n3);
+      s[1] += static_cast<double>(v[0]) * load_x(x, 3 * col_[k - 1], n3);
     }
-    out[0] = s0, out[1] = s1, out[2] = s2;
+    if (k >= begin) s[0] += static_cast<double>(*--v) * load_x(x, 3 * col_[k], n3);
+    const Lanes sum = s[0] + s[1];
+    out[0] = sum[0], out[1] = sum[1], out[2] = sum[2];
   }
 
   /// The 3x3 block (b, c) added into out (row-major); nothing if it is not stored.
@@ -83,26 +120,63 @@ class BlockMatrix {
   // Building row by row: begin_row(), then the scalar blocks, then the full ones.
   void clear();
   void begin_row() { full_first_.push_back(static_cast<int>(col_.size())); value_first_.push_back(values_.size()); }
-  void add_scalar(int c, double v) { col_.push_back(c), values_.push_back(v); }
+  void add_scalar(int c, double v) { col_.push_back(c), values_.push_back(static_cast<T>(v)); }
   void start_full() { full_first_.back() = static_cast<int>(col_.size()); }
-  void add_full(int c, const double* v) { col_.push_back(c), values_.insert(values_.end(), v, v + 9); }
+  /// `v`: the block in the stored layout (kFullValues, column by column).
+  void add_full(int c, const double* v) {
+    col_.push_back(c);
+    for (int i = 0; i < kFullValues; ++i) values_.push_back(static_cast<T>(v[i]));
+  }
   void end_row() { first_.push_back(static_cast<int>(col_.size())); }
   /// Appends the rows of `other` (built the same way) below these.
-  void append_rows(const BlockMatrix& other);
+  void append_rows(const BasicBlockMatrix& other);
 
   // Raw structure, for the multigrid's Galerkin products.
   int row_first(int b) const { return first_[b]; }
   int row_full_first(int b) const { return full_first_[b]; }
   int row_end(int b) const { return first_[b + 1]; }
   int col(int k) const { return col_[k]; }
-  const double* row_values(int b) const { return values_.data() + value_first_[b]; }
+  const T* row_values(int b) const { return values_.data() + value_first_[b]; }
 
  private:
+  template <class U>
+  friend class BasicBlockMatrix;
+  /// x[i .. i + 2] in lanes 0–2 (lane 3 is the next entry, or 0 past the end).
+  [[gnu::always_inline]] static Lanes load_x(const double* x, int i, int n3) {
+    Lanes l;
+    if (i + 4 <= n3) {
+      std::memcpy(&l, x + i, sizeof l);
+    } else {
+      l = Lanes{x[i], x[i + 1], x[i + 2], 0.0};
+    }
+    return l;
+  }
+  /// A full block (three columns of four values) times x[0 .. 2].
+  [[gnu::always_inline]] static Lanes full_times(const T* v, const double* x) {
+    return column(v) * x[0] + column(v + 4) * x[1] + column(v + 8) * x[2];
+  }
+  [[gnu::always_inline]] static Lanes column(const T* v) {
+    if constexpr (std::is_same_v<T, double>) {
+      Lanes l;
+      std::memcpy(&l, v, sizeof l);
+      return l;
+    } else {
+      typedef float FloatLanes __attribute__((vector_size(16)));
+      FloatLanes f;
+      std::memcpy(&f, v, sizeof f);
+      return __builtin_convertvector(f, Lanes);
+    }
+  }
   std::vector<int> first_{0};   // size() + 1: row b's blocks are col_[first_[b] .. first_[b + 1])
   std::vector<int> full_first_;  // size(): its full blocks start here
   std::vector<int> col_;
   std::vector<std::size_t> value_first_;  // size(): row b's values start here
-  std::vector<double> values_;
+  std::vector<T> values_;
 };
+
+#pragma GCC diagnostic pop
+
+using BlockMatrix = BasicBlockMatrix<double>;
+using FloatBlockMatrix = BasicBlockMatrix<float>;
 
 }  // namespace subflow

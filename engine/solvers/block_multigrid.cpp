@@ -7,6 +7,10 @@
 #include "engine/core/errors.h"
 #include "engine/core/parallel.h"
 
+// The row products' vector values never cross a call (block_matrix.h); GCC's note about their
+// ABI without AVX comes at the end of this file, where the templates are instantiated.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 namespace subflow {
 
 namespace {
@@ -46,8 +50,7 @@ WeightRows transpose(const WeightRows& p, int cols) {
 }  // namespace
 
 struct BlockMultigrid::Level {
-  const BlockMatrix* a = nullptr;  // the finest level's is the caller's
-  BlockMatrix own;
+  FloatBlockMatrix a;  // the finest level's: the caller's matrix, rounded
   std::vector<char> is_position;   // per block
   std::vector<int> node_first{0}, node_block;  // node -> its blocks
   std::vector<int> adjacent_first{0}, adjacent;  // node graph
@@ -76,7 +79,7 @@ struct BlockMultigrid::Level {
       for (int s = 0; s < m; ++s)
         for (int t = 0; t < m; ++t) {
           Eigen::Matrix<double, 3, 3, Eigen::RowMajor> block = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>::Zero();
-          a->add_block(node_block[first + s], node_block[first + t], block.data());
+          a.add_block(node_block[first + s], node_block[first + t], block.data());
           d.block<3, 3>(3 * s, 3 * t) = block;
         }
       Eigen::PartialPivLU<Eigen::MatrixXd> lu(d);
@@ -125,7 +128,8 @@ std::vector<int> aggregate(const std::vector<int>& adjacent_first, const std::ve
   return agg;
 }
 
-/// Rows of a block product, each entry one value (a multiple of I3) or nine (full).
+/// Rows of a block product, each entry one value (a multiple of I3) or a full block in the
+/// matrices' layout (BasicBlockMatrix::kFullValues).
 struct BlockRows {
   std::vector<int> first{0}, col;
   std::vector<char> full;
@@ -136,35 +140,38 @@ struct BlockRows {
 /// Sums into a 3x3 block (or its I3 multiple) per coarse column, for one row at a time.
 class RowAccumulator {
  public:
-  explicit RowAccumulator(int columns) : acc_(9 * static_cast<std::size_t>(columns), 0.0), where_(columns, 0), full_(columns, 0) {}
+  explicit RowAccumulator(int columns) : acc_(kFull * static_cast<std::size_t>(columns), 0.0), where_(columns, 0), full_(columns, 0) {}
   void add_scalar(int j, double v) {
     touch(j);
-    acc_[9 * static_cast<std::size_t>(j)] += v;
+    acc_[kFull * static_cast<std::size_t>(j)] += v;
   }
-  void add_full(int j, double w, const double* v) {
+  template <class T>
+  void add_full(int j, double w, const T* v) {
     touch(j);
-    double* out = acc_.data() + 9 * static_cast<std::size_t>(j);
+    double* out = acc_.data() + kFull * static_cast<std::size_t>(j);
     if (!full_[j]) {  // until now a multiple of I3, kept in out[0]
       full_[j] = 1;
-      out[4] = out[8] = out[0];
+      out[5] = out[10] = out[0];  // the diagonal of the column layout
     }
-    for (int i = 0; i < 9; ++i) out[i] += w * v[i];
+    for (int i = 0; i < kFull; ++i) out[i] += w * v[i];
   }
-  void add(int j, double w, const double* v, bool full) { full ? add_full(j, w, v) : add_scalar(j, w * v[0]); }
+  template <class T>
+  void add(int j, double w, const T* v, bool full) { full ? add_full(j, w, v) : add_scalar(j, w * v[0]); }
   /// Calls emit(j, full, values) for the touched columns in ascending order, and clears them.
   template <class Emit>
   void flush(Emit&& emit) {
     std::sort(touched_.begin(), touched_.end());
     for (int j : touched_) {
-      double* out = acc_.data() + 9 * static_cast<std::size_t>(j);
+      double* out = acc_.data() + kFull * static_cast<std::size_t>(j);
       emit(j, full_[j] != 0, out);
-      std::fill(out, out + 9, 0.0);
+      std::fill(out, out + kFull, 0.0);
       where_[j] = 0, full_[j] = 0;
     }
     touched_.clear();
   }
 
  private:
+  static constexpr int kFull = FloatBlockMatrix::kFullValues;
   void touch(int j) {
     if (!where_[j]) where_[j] = 1, touched_.push_back(j);
   }
@@ -176,8 +183,8 @@ class RowAccumulator {
 /// C = R A P for block matrices, P and R given by block weights (R = Pᵀ); a coarse block is
 /// full where a full fine block contributes to it. Each product's rows are split over the
 /// threads.
-void galerkin_product(const BlockMatrix& a, const WeightRows& p, const WeightRows& r, int coarse_blocks, int threads,
-                      BlockMatrix& c) {
+void galerkin_product(const FloatBlockMatrix& a, const WeightRows& p, const WeightRows& r, int coarse_blocks, int threads,
+                      FloatBlockMatrix& c) {
   const int fine = a.size();
   threads = std::max(1, std::min(threads, 2));
   // AP by rows, in one part per thread.
@@ -187,28 +194,28 @@ void galerkin_product(const BlockMatrix& a, const WeightRows& p, const WeightRow
     RowAccumulator acc(coarse_blocks);
     BlockRows& out = ap[t];
     for (int b = t == 0 ? 0 : ap_split, end = t == 0 ? ap_split : fine; b < end; ++b) {
-      const double* v = a.row_values(b);
+      const float* v = a.row_values(b);
       for (int k = a.row_first(b); k < a.row_end(b); ++k) {
         const bool full = k >= a.row_full_first(b);
         const int f = a.col(k);
         for (int q = p.first[f]; q < p.first[f + 1]; ++q) acc.add(p.col[q], p.weight[q], v, full);
-        v += full ? 9 : 1;
+        v += full ? FloatBlockMatrix::kFullValues : 1;
       }
       acc.flush([&](int j, bool full, const double* value) {
         out.col.push_back(j);
         out.full.push_back(full);
         out.value_at.push_back(out.values.size());
-        out.values.insert(out.values.end(), value, value + (full ? 9 : 1));
+        out.values.insert(out.values.end(), value, value + (full ? FloatBlockMatrix::kFullValues : 1));
       });
       out.first.push_back(static_cast<int>(out.col.size()));
     }
   });
   // Rᵀ(AP) by coarse rows, in one matrix per thread, then joined.
-  std::vector<BlockMatrix> part(threads);
+  std::vector<FloatBlockMatrix> part(threads);
   const int r_split = threads == 1 ? coarse_blocks : coarse_blocks / 2;
   run_chunks(threads, [&](int t) {
     RowAccumulator acc(coarse_blocks);
-    BlockMatrix& out = part[t];
+    FloatBlockMatrix& out = part[t];
     std::vector<std::pair<int, std::vector<double>>> fulls;
     for (int I = t == 0 ? 0 : r_split, end = t == 0 ? r_split : coarse_blocks; I < end; ++I) {
       for (int q = r.first[I]; q < r.first[I + 1]; ++q) {
@@ -223,10 +230,10 @@ void galerkin_product(const BlockMatrix& a, const WeightRows& p, const WeightRow
       std::vector<double> full_values;
       acc.flush([&](int j, bool full, const double* value) {
         if (!full) out.add_scalar(j, value[0]);
-        else full_cols.push_back(j), full_values.insert(full_values.end(), value, value + 9);
+        else full_cols.push_back(j), full_values.insert(full_values.end(), value, value + FloatBlockMatrix::kFullValues);
       });
       out.start_full();
-      for (std::size_t i = 0; i < full_cols.size(); ++i) out.add_full(full_cols[i], full_values.data() + 9 * i);
+      for (std::size_t i = 0; i < full_cols.size(); ++i) out.add_full(full_cols[i], full_values.data() + FloatBlockMatrix::kFullValues * i);
       out.end_row();
     }
   });
@@ -234,12 +241,45 @@ void galerkin_product(const BlockMatrix& a, const WeightRows& p, const WeightRow
   for (int t = 1; t < threads; ++t) c.append_rows(part[t]);
 }
 
-/// Fills level.part and level.separator: the first half of the nodes, the second half less the
-/// separator (its nodes coupled to a block of the first half). Left empty when the separator
-/// would hold more than an eighth of the nodes (a node order without locality).
+/// Breadth-first order of the nodes over the level's graph, each component from a node far
+/// from where it was first reached (the farthest node of a first search), so that the first
+/// half of the order is one compact piece of the surface whatever the nodes' numbering.
 template <class LevelT>
-void split_in_two(LevelT& level) {
-  const int n = level.num_nodes(), half = n / 2;
+std::vector<int> breadth_first_order(const LevelT& level) {
+  const int n = level.num_nodes();
+  std::vector<int> order, depth(n, -1);
+  order.reserve(n);
+  auto search = [&](int start, std::vector<int>& out) {
+    const std::size_t first = out.size();
+    out.push_back(start);
+    depth[start] = 0;
+    for (std::size_t q = first; q < out.size(); ++q)
+      for (int k = level.adjacent_first[out[q]]; k < level.adjacent_first[out[q] + 1]; ++k) {
+        const int j = level.adjacent[k];
+        if (depth[j] < 0) depth[j] = depth[out[q]] + 1, out.push_back(j);
+      }
+  };
+  std::vector<int> probe;
+  for (int i = 0; i < n; ++i) {
+    if (depth[i] >= 0) continue;
+    probe.clear();
+    search(i, probe);
+    const int far = probe.back();
+    for (int j : probe) depth[j] = -1;
+    search(far, order);
+  }
+  return order;
+}
+
+/// Fills level.part and level.separator: the first half of the nodes in `order` (all nodes),
+/// the second half less the separator (its nodes coupled to a block of the first half), each
+/// in ascending node order (the order of the matrix rows in memory). False, and nothing
+/// filled, when the separator would hold more than an eighth of the nodes.
+template <class LevelT>
+bool split_in_two(LevelT& level, const std::vector<int>& order) {
+  const int n = level.num_nodes();
+  std::vector<char> first_half(n, 0);
+  for (int k = 0; k < n / 2; ++k) first_half[order[k]] = 1;
   std::vector<int> node_of_block(level.num_blocks());
   for (int i = 0; i < n; ++i)
     for (int k = level.node_first[i]; k < level.node_first[i + 1]; ++k) node_of_block[level.node_block[k]] = i;
@@ -249,25 +289,34 @@ void split_in_two(LevelT& level) {
   for (int i = 0; i < n; ++i)
     for (int k = level.node_first[i]; k < level.node_first[i + 1]; ++k) {
       const int b = level.node_block[k];
-      for (int e = level.a->row_first(b); e < level.a->row_end(b); ++e) {
-        const int j = node_of_block[level.a->col(e)];
-        if (i < half && j >= half) coupled[j] = 1;
-        if (i >= half && j < half) coupled[i] = 1;
+      for (int e = level.a.row_first(b); e < level.a.row_end(b); ++e) {
+        const int j = node_of_block[level.a.col(e)];
+        if (first_half[i] && !first_half[j]) coupled[j] = 1;
+        if (!first_half[i] && first_half[j]) coupled[i] = 1;
       }
     }
-  std::vector<int> separator;
-  for (int i = half; i < n; ++i)
-    if (coupled[i]) separator.push_back(i);
-  if (separator.size() > static_cast<std::size_t>(n / 8)) return;
-  level.part[0].resize(half);
-  for (int i = 0; i < half; ++i) level.part[0][i] = i;
-  level.part[1].clear();
-  std::size_t next = 0;
-  for (int i = half; i < n; ++i) {
-    if (next < separator.size() && separator[next] == i) ++next;
-    else level.part[1].push_back(i);
+  std::vector<int> part[2], separator;
+  for (int i = 0; i < n; ++i) {
+    if (first_half[i]) part[0].push_back(i);
+    else if (coupled[i]) separator.push_back(i);
+    else part[1].push_back(i);
   }
+  if (separator.size() > static_cast<std::size_t>(n / 8)) return false;
+  level.part[0] = std::move(part[0]);
+  level.part[1] = std::move(part[1]);
   level.separator = std::move(separator);
+  return true;
+}
+
+/// Splits at the middle of the node numbering if that gives a small separator (a numbering
+/// with locality, kept because Gauss–Seidel in it converges best: on the Fig. 6 sheet 23
+/// iterations per step against 35 for the breadth-first split), else at the middle of a
+/// breadth-first order (the Fig. 1 strip, numbered across its width).
+template <class LevelT>
+void split_for_two_threads(LevelT& level) {
+  std::vector<int> numbering(level.num_nodes());
+  for (int i = 0; i < level.num_nodes(); ++i) numbering[i] = i;
+  if (!split_in_two(level, numbering)) split_in_two(level, breadth_first_order(level));
 }
 
 }  // namespace
@@ -275,7 +324,7 @@ void split_in_two(LevelT& level) {
 void BlockMultigrid::build(const BlockMatrix& a) {
   levels_.clear();
   auto fine = std::make_unique<Level>();
-  fine->a = &a;
+  fine->a.assign(a);
   fine->is_position = nodes_.block_is_position;
   {  // nodes with blocks, numbered in node order; the graph among them
     std::vector<int> node_of(nodes_.num_nodes, -1), count(nodes_.num_nodes, 0);
@@ -357,8 +406,7 @@ void BlockMultigrid::build(const BlockMatrix& a) {
       f.prolongation.end_row();
     }
     f.restriction = transpose(f.prolongation, c->num_blocks());
-    galerkin_product(*f.a, f.prolongation, f.restriction, c->num_blocks(), options_.threads, c->own);
-    c->a = &c->own;
+    galerkin_product(f.a, f.prolongation, f.restriction, c->num_blocks(), options_.threads, c->a);
     levels_.push_back(std::move(c));
   }
   for (std::size_t l = 0; l + 1 < levels_.size(); ++l) levels_[l]->invert_nodes();
@@ -368,25 +416,25 @@ void BlockMultigrid::build(const BlockMatrix& a) {
     int largest = 0;
     for (int i = 0; i < level->num_nodes(); ++i) largest = std::max(largest, level->node_first[i + 1] - level->node_first[i]);
     for (auto& r : level->node_residual) r.assign(3 * static_cast<std::size_t>(largest), 0.0);
-    if (options_.threads > 1 && level.get() != levels_.back().get()) split_in_two(*level);
+    if (options_.threads > 1 && level.get() != levels_.back().get()) split_for_two_threads(*level);
   }
-  const BlockMatrix::Scalar coarsest = levels_.back()->a->to_scalar();
+  const BlockMatrix::Scalar coarsest = levels_.back()->a.to_scalar();
   coarsest_.analyze(coarsest);
   coarsest_.factorize(coarsest);
 }
 
 void BlockMultigrid::refresh_fine(const BlockMatrix& a) {
-  levels_.front()->a = &a;
+  levels_.front()->a.copy_values(a);
   if (levels_.size() > 1) levels_.front()->invert_nodes();
 }
 
 namespace {
 
-/// x_node += ω D⁻¹ (b − A x)_node for a node of M blocks (M = 0: any number, m).
-/// `r` holds 3 m entries (a node of curve vertices can have any number of 𝐇 blocks).
+/// x_node += ω D⁻¹ (b − A x)_node for a node of M blocks (M = 0: any number, m); `r` holds
+/// 3 m entries.
 template <int M, bool kForward>
-inline void relax_node(const BlockMatrix& a, const int* blocks, int m, const double* inverse, const double* b, double* x,
-                       double* r) {
+[[gnu::always_inline]] inline void relax_node(const FloatBlockMatrix& a, const int* blocks, int m, const double* inverse,
+                                              const double* b, double* x, double* r) {
   const int count = M > 0 ? M : m;
   double ax[3];
   for (int s = 0; s < count; ++s) {
@@ -405,51 +453,65 @@ inline void relax_node(const BlockMatrix& a, const int* blocks, int m, const dou
     }
 }
 
+/// What a sweep reads: the level's matrix, nodes and inverses.
+struct SweepData {
+  const FloatBlockMatrix& a;
+  const int* node_first;
+  const int* node_block;
+  const double* inverse;
+  const std::size_t* inverse_first;
+};
+
+/// Relaxes nodes order[0 .. count − 1] (or 0 .. count − 1 if order is null) in that order, or
+/// in reverse. A node's blocks are the common pair of a position and its 𝐇, or any number of
+/// 𝐇 blocks on curves; the reverse sweep reads each row from its end.
+template <bool kForward>
+[[gnu::always_inline]] inline void sweep_nodes(const SweepData& d, const int* order, int count, const double* b, double* x,
+                                               double* r) {
+  for (int s = 0; s < count; ++s) {
+    const int pos = kForward ? s : count - 1 - s;
+    const int i = order ? order[pos] : pos;
+    const int first = d.node_first[i], m = d.node_first[i + 1] - first;
+    const int* blocks = d.node_block + first;
+    const double* inverse = d.inverse + d.inverse_first[i];
+    if (m == 2) relax_node<2, kForward>(d.a, blocks, m, inverse, b, x, r);
+    else relax_node<0, kForward>(d.a, blocks, m, inverse, b, x, r);
+  }
+}
+
+// Compiled for AVX2 and for the baseline (the row products' four lanes), chosen at load time.
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+void sweep_forward(const SweepData& d, const int* order, int count, const double* b, double* x, double* r) {
+  sweep_nodes<true>(d, order, count, b, x, r);
+}
+
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+void sweep_backward(const SweepData& d, const int* order, int count, const double* b, double* x, double* r) {
+  sweep_nodes<false>(d, order, count, b, x, r);
+}
+
 }  // namespace
 
 void BlockMultigrid::smooth(Level& level, const double* b, double* x, bool forward) {
-  const BlockMatrix& a = *level.a;
-  // A node's blocks are the common pair of a position and its 𝐇, or any number of 𝐇 blocks on
-  // curves. The reverse sweep reads each row from its end (row_product_descending).
-  auto relax = [&](int i, double* r) {
-    const int first = level.node_first[i], m = level.node_first[i + 1] - first;
-    const int* blocks = level.node_block.data() + first;
-    const double* inverse = level.inverse.data() + level.inverse_first[i];
-    if (forward) {
-      if (m == 2) relax_node<2, true>(a, blocks, m, inverse, b, x, r);
-      else relax_node<0, true>(a, blocks, m, inverse, b, x, r);
-    } else {
-      if (m == 2) relax_node<2, false>(a, blocks, m, inverse, b, x, r);
-      else relax_node<0, false>(a, blocks, m, inverse, b, x, r);
-    }
+  const SweepData d{level.a, level.node_first.data(), level.node_block.data(), level.inverse.data(),
+                    level.inverse_first.data()};
+  auto sweep = [&](const int* order, int count, double* r) {
+    forward ? sweep_forward(d, order, count, b, x, r) : sweep_backward(d, order, count, b, x, r);
   };
-  auto sweep = [&](const std::vector<int>& nodes, double* r) {
-    if (forward) for (int i : nodes) relax(i, r);
-    else for (auto it = nodes.rbegin(); it != nodes.rend(); ++it) relax(*it, r);
-  };
+  auto sweep_list = [&](const std::vector<int>& nodes, double* r) { sweep(nodes.data(), static_cast<int>(nodes.size()), r); };
   if (level.part[0].empty()) {
-    const int n = level.num_nodes();
-    double* r = level.node_residual[0].data();
-    if (forward) for (int i = 0; i < n; ++i) relax(i, r);
-    else for (int i = n - 1; i >= 0; --i) relax(i, r);
+    sweep(nullptr, level.num_nodes(), level.node_residual[0].data());
     return;
   }
-  if (!forward) sweep(level.separator, level.node_residual[0].data());
-  run_chunks(2, [&](int c) { sweep(level.part[c], level.node_residual[c].data()); });
-  if (forward) sweep(level.separator, level.node_residual[0].data());
+  if (!forward) sweep_list(level.separator, level.node_residual[0].data());
+  run_chunks(2, [&](int c) { sweep_list(level.part[c], level.node_residual[c].data()); });
+  if (forward) sweep_list(level.separator, level.node_residual[0].data());
 }
 
 void BlockMultigrid::residual(const Level& level, const double* b, const double* x, double* out) const {
   const int n = level.num_blocks();
-  auto rows = [&](int begin, int end) {
-    for (int k = begin; k < end; ++k) {
-      double ax[3];
-      level.a->row_product(k, x, ax);
-      for (int c = 0; c < 3; ++c) out[3 * k + c] = b[3 * k + c] - ax[c];
-    }
-  };
-  if (level.part[0].empty()) rows(0, n);
-  else run_chunks(2, [&](int c) { c == 0 ? rows(0, n / 2) : rows(n / 2, n); });
+  if (level.part[0].empty()) level.a.residual_rows(0, n, b, x, out);
+  else run_chunks(2, [&](int c) { c == 0 ? level.a.residual_rows(0, n / 2, b, x, out) : level.a.residual_rows(n / 2, n, b, x, out); });
 }
 
 void BlockMultigrid::cycle(std::size_t l, const double* b, double* x) {

@@ -51,12 +51,11 @@ class BlockMultigrid {
   BlockMultigrid(MultigridNodes nodes, Options options);
   ~BlockMultigrid();
 
-  /// Builds every level for `a` (which must outlive the multigrid's use of it: the finest
-  /// level reads it in place).
+  /// Builds every level for `a` (its values rounded to float: the levels are a preconditioner).
   /// \throws NumericalError if a node's block or the coarsest matrix is singular.
   void build(const BlockMatrix& a);
-  /// `a` has new values (same pattern): the finest smoother follows them, the coarse levels
-  /// stay as built (they only need to approximate the smooth part of the operator).
+  /// `a` has new values (same pattern): the finest level takes them, the coarse levels stay
+  /// as built (they only need to approximate the smooth part of the operator).
   void refresh_fine(const BlockMatrix& a);
   bool built() const { return !levels_.empty(); }
 

@@ -33,11 +33,10 @@ bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int 
                               double* initial_residual) {
   const Gmres::Operator apply = [this](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
     const int n = a_.size();
-    auto rows = [&](int begin, int end) {
-      for (int b = begin; b < end; ++b) a_.row_product(b, v.data(), out.data() + 3 * b);
-    };
-    if (options_.multigrid.threads > 1) run_chunks(2, [&](int c) { c == 0 ? rows(0, n / 2) : rows(n / 2, n); });
-    else rows(0, n);
+    if (options_.multigrid.threads > 1)
+      run_chunks(2, [&](int c) { c == 0 ? a_.multiply_rows(0, n / 2, v.data(), out.data()) : a_.multiply_rows(n / 2, n, v.data(), out.data()); });
+    else
+      a_.multiply(v.data(), out.data());
   };
   const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
                                               Eigen::Ref<Eigen::VectorXd> out) { multigrid_.apply(v.data(), out.data()); };
