@@ -128,7 +128,7 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads,
     state.SkipWithError(e.what());
     return;
   }
-  const int factorizations_before = w.stepper.factorizations();
+  const int factorizations_before = w.stepper.factorizations(), builds_before = w.stepper.multigrid_builds();
   StepTimes times;
   for (auto _ : state) timed_step(w.flow.basis, w.stepper, X, geometry, tau, times, threads);
   report_step_times(state, times);
@@ -137,7 +137,8 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads,
   // refactorisations spread over the iterations.
   if (times.solver_iterations > 0) state.counters["ms_per_sweep"] = 1e3 * times.solve / times.solver_iterations;
   state.counters["refactors"] = w.stepper.factorizations() - factorizations_before;
-  state.counters["multigrid"] = w.stepper.uses_multigrid();  // Fig. 7: LU's factors would not fit
+  state.counters["multigrid"] = w.stepper.uses_multigrid();
+  state.counters["rebuilds"] = w.stepper.multigrid_builds() - builds_before;
   state.counters["vertices"] = w.topology.num_vertices();
   state.counters["unknowns"] = 3 * w.pattern.num_blocks;
   state.counters["nonzeros"] = static_cast<double>(w.pattern.matrix.nonZeros());

@@ -230,9 +230,8 @@ SolveReport WillmoreStepper::solve(Points& X) {
   if (!multigrid_ && (solver_choice_ == WillmoreSolver::Multigrid ||
                       (solver_choice_ == WillmoreSolver::Automatic && 3 * pattern_.num_blocks >= kMultigridFromUnknowns)))
     start_multigrid();
-  if (multigrid_) return solve_by_multigrid(X);
-  // The stale factors precondition through the rotations that take each vertex's normal at
-  // the last factorisation to its normal now: most of what changes in the system while the
+  // The stale factors (or the kept coarse multigrid levels) precondition through the rotations
+  // that take each vertex's normal at the last factorisation (or build) to its normal now: most of what changes in the system while the
   // surface bends is its normal directions turning (n nᵀ in B and C, ∇n in D).
   for (Eigen::Vector3d& n : normal_) n.normalize();
   if (factored_normal_.size() == normal_.size()) {
@@ -241,8 +240,10 @@ SolveReport WillmoreStepper::solve(Points& X) {
       const int v = block_vertex_[B];
       rotation_[B] = Eigen::Quaterniond::FromTwoVectors(factored_normal_[v], normal_[v]).toRotationMatrix();
     }
-    solver_.set_rotation(rotation_);
+    if (multigrid_) multigrid_->set_rotation(rotation_);
+    else solver_.set_rotation(rotation_);
   }
+  if (multigrid_) return solve_by_multigrid(X);
   StaleLuReport lu;
   try {
     lu = solver_.solve(A_, rhs_, solution_);
@@ -307,6 +308,7 @@ SolveReport WillmoreStepper::solve_by_multigrid(Points& X) {
     solution_ = previous_;
     mg = multigrid_->solve(A_, rhs_, solution_);
   }
+  if (mg.rebuilt) factored_normal_ = normal_;
   SolveReport report;
   report.iterations = mg.iterations;
   report.residual = mg.residual;

@@ -104,6 +104,8 @@ class WillmoreStepper {
   void set_solver(WillmoreSolver choice) { solver_choice_ = choice; }
   /// True once the steps are solved by multigrid.
   bool uses_multigrid() const { return multigrid_ != nullptr; }
+  /// Multigrid hierarchies built so far (the other steps kept the coarse levels).
+  int multigrid_builds() const { return multigrid_ ? multigrid_->builds() : 0; }
 
  private:
   /// Adds the elements' shares into A_, rhs_ and normal_.

@@ -323,6 +323,7 @@ void split_for_two_threads(LevelT& level) {
 
 void BlockMultigrid::build(const BlockMatrix& a) {
   levels_.clear();
+  rotation_.clear();
   auto fine = std::make_unique<Level>();
   fine->a.assign(a);
   fine->is_position = nodes_.block_is_position;
@@ -421,6 +422,13 @@ void BlockMultigrid::build(const BlockMatrix& a) {
   const BlockMatrix::Scalar coarsest = levels_.back()->a.to_scalar();
   coarsest_.analyze(coarsest);
   coarsest_.factorize(coarsest);
+}
+
+void BlockMultigrid::set_rotation(const std::vector<Eigen::Matrix3d>& rotation) {
+  rotation_.resize(9 * rotation.size());
+  for (std::size_t b = 0; b < rotation.size(); ++b)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) rotation_[9 * b + 3 * r + c] = rotation[b](r, c);
 }
 
 void BlockMultigrid::refresh_fine(const BlockMatrix& a) {
@@ -524,6 +532,14 @@ void BlockMultigrid::cycle(std::size_t l, const double* b, double* x) {
   std::fill(x, x + n, 0.0);
   for (int s = 0; s < options_.smoothing_steps; ++s) smooth(level, b, x, true);
   residual(level, b, x, level.residual.data());
+  const bool rotate = l == 0 && rotation_.size() == 9 * static_cast<std::size_t>(level.num_blocks());
+  if (rotate)  // Qᵀ r per block (see set_rotation)
+    for (int B = 0; B < level.num_blocks(); ++B) {
+      const double* q = rotation_.data() + 9 * static_cast<std::size_t>(B);
+      double* v = level.residual.data() + 3 * B;
+      const double r0 = v[0], r1 = v[1], r2 = v[2];
+      for (int c = 0; c < 3; ++c) v[c] = q[c] * r0 + q[3 + c] * r1 + q[6 + c] * r2;
+    }
   Level& coarse = *levels_[l + 1];
   const WeightRows& r = level.restriction;
   for (int I = 0; I < r.rows(); ++I) {
@@ -534,9 +550,17 @@ void BlockMultigrid::cycle(std::size_t l, const double* b, double* x) {
   }
   cycle(l + 1, coarse.b.data(), coarse.x.data());
   const WeightRows& p = level.prolongation;
-  for (int B = 0; B < p.rows(); ++B)
+  for (int B = 0; B < p.rows(); ++B) {
+    double e[3] = {0, 0, 0};
     for (int q = p.first[B]; q < p.first[B + 1]; ++q)
-      for (int c = 0; c < 3; ++c) x[3 * B + c] += p.weight[q] * coarse.x[3 * p.col[q] + c];
+      for (int c = 0; c < 3; ++c) e[c] += p.weight[q] * coarse.x[3 * p.col[q] + c];
+    if (rotate) {  // Q e
+      const double* q = rotation_.data() + 9 * static_cast<std::size_t>(B);
+      for (int c = 0; c < 3; ++c) x[3 * B + c] += q[3 * c] * e[0] + q[3 * c + 1] * e[1] + q[3 * c + 2] * e[2];
+    } else {
+      for (int c = 0; c < 3; ++c) x[3 * B + c] += e[c];
+    }
+  }
   for (int s = 0; s < options_.smoothing_steps; ++s) smooth(level, b, x, false);
 }
 

@@ -20,6 +20,7 @@
 // Measured on the seed sizes (τ = 1e-4, a cold start to 1e-10): GMRES needs 27, 38 and 36
 // iterations on Fig. 1, 6 and 7 — about independent of the mesh size, as multigrid should be.
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <memory>
 #include <utility>
@@ -58,6 +59,11 @@ class BlockMultigrid {
   /// as built (they only need to approximate the smooth part of the operator).
   void refresh_fine(const BlockMatrix& a);
   bool built() const { return !levels_.empty(); }
+  /// Per fine block, the rotation Q its unknowns' frame has turned by since the hierarchy was
+  /// built (or empty): the kept coarse levels then correct through Q P (coarse) Pᵀ Qᵀ, since
+  /// most of what changes in the system while the surface bends is its normals turning (the
+  /// n nᵀ of the coupling blocks). Cleared by build().
+  void set_rotation(const std::vector<Eigen::Matrix3d>& rotation);
 
   /// z ≈ A⁻¹ r by one V-cycle (3 size() entries each).
   void apply(const double* r, double* z);
@@ -77,6 +83,7 @@ class BlockMultigrid {
   Options options_;
   std::vector<std::unique_ptr<Level>> levels_;
   UmfpackLu coarsest_;
+  std::vector<double> rotation_;  // 9 per fine block (row-major), or empty
 };
 
 }  // namespace subflow

@@ -43,6 +43,11 @@ class MultigridSolver {
   /// \throws NumericalError if the iterations do not reach the tolerance even with a fresh
   ///         hierarchy, or a node block or the coarsest matrix is singular.
   MultigridReport solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  /// Per block, the rotation since the hierarchy was last built (BlockMultigrid::set_rotation);
+  /// cleared by a rebuild (report.rebuilt tells the caller).
+  void set_rotation(const std::vector<Eigen::Matrix3d>& rotation) {
+    if (multigrid_.built()) multigrid_.set_rotation(rotation);
+  }
   /// The next solve builds the hierarchy afresh (after the caller changed the matrix itself).
   void invalidate() { stale_ = true; }
   int builds() const { return builds_; }
