@@ -127,7 +127,7 @@ class WillmoreStepper {
   bool shifted_ = false;
   double shift_ = 0;
   std::vector<int> diagonal_;  // value indices of A_'s diagonal
-  Eigen::VectorXd rhs_, solution_, previous_, guess_;  // the last two solutions give the next guess
+  Eigen::VectorXd rhs_, solution_, previous_, older_, guess_;  // the last three solutions give the next guess
   StaleLuSolver solver_;
   std::unique_ptr<MultigridSolver> multigrid_;  // instead of solver_ once LU's factors do not fit
   int threads_ = 1;
