@@ -255,9 +255,9 @@ SolveReport WillmoreStepper::solve(Points& X) {
   StaleLuReport lu;
   try {
     lu = solver_.solve(A_, rhs_, solution_);
-  } catch (const CapacityError&) {
+  } catch (const CapacityError& e) {
     if (solver_choice_ == WillmoreSolver::DirectLu)
-      throw InvalidInputError("/mesh", "the mesh is too large for the Willmore flow's direct solver");
+      throw InvalidInputError("/mesh", std::string("the mesh is too large for the Willmore flow's direct solver: ") + e.what());
     // LU factors beyond the memory limit: multigrid from now on.
     start_multigrid();
     return solve_by_multigrid(X);
