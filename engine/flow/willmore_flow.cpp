@@ -108,6 +108,15 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
   for (int e = 0; e < table.num_elements; ++e)
     for (int a = table.support_first[e]; a < table.support_first[e + 1]; ++a)
       p.y_of_support[a] = y_block(table.support[a], p.pieces.face_piece[e]);
+  // The piece of each block: a moving vertex lies inside one piece (no sharp edge), a side is
+  // the side of one.
+  p.block_piece.assign(p.num_blocks, 0);
+  for (int f = 0; f < t.num_faces(); ++f)
+    for (int k = 0; k < t.face_size(f); ++k) {
+      const int v = t.face(f).v[k];
+      if (p.x_block[v] >= 0) p.block_piece[p.x_block[v]] = p.block_piece[p.y_block_interior[v]] = p.pieces.face_piece[f];
+    }
+  for (std::size_t i = 0; i < p.sides.size(); ++i) p.block_piece[p.side_block[i]] = p.sides[i].piece;
   p.edges.reserve(t.num_edges());
   for (int e = 0; e < t.num_edges(); ++e) p.edges.push_back(t.edge_vertices(e));
   return p;
@@ -235,12 +244,14 @@ SolveReport WillmoreStepper::solve(Points& X) {
   } else {
     previous_ = solution_;
   }
-  if (!multigrid_ && (solver_choice_ == WillmoreSolver::Multigrid ||
-                      (solver_choice_ == WillmoreSolver::Automatic && 3 * pattern_.num_blocks >= kMultigridFromUnknowns)))
+  if (!multigrid_ && !multigrid_failed_ &&
+      (solver_choice_ == WillmoreSolver::Multigrid ||
+       (solver_choice_ == WillmoreSolver::Automatic && 3 * pattern_.num_blocks >= kMultigridFromUnknowns)))
     start_multigrid();
   // The stale factors (or the kept coarse multigrid levels) precondition through the rotations
-  // that take each vertex's normal at the last factorisation (or build) to its normal now: most of what changes in the system while the
-  // surface bends is its normal directions turning (n nᵀ in B and C, ∇n in D).
+  // that take each vertex's normal at the last factorisation (or build) to its normal now:
+  // most of what changes in the system while the surface bends is its normal directions
+  // turning (n nᵀ in B and C, ∇n in D).
   for (Eigen::Vector3d& n : normal_) n.normalize();
   if (factored_normal_.size() == normal_.size()) {
     rotation_.resize(pattern_.num_blocks);
@@ -251,14 +262,19 @@ SolveReport WillmoreStepper::solve(Points& X) {
     if (multigrid_) multigrid_->set_rotation(rotation_);
     else solver_.set_rotation(rotation_);
   }
-  if (multigrid_) return solve_by_multigrid(X);
+  return multigrid_ ? solve_by_multigrid(X) : solve_by_lu(X);
+}
+
+SolveReport WillmoreStepper::solve_by_lu(Points& X) {
+  SolveReport report;
   StaleLuReport lu;
   try {
     lu = solver_.solve(A_, rhs_, solution_);
   } catch (const CapacityError& e) {
-    if (solver_choice_ == WillmoreSolver::DirectLu)
+    if (solver_choice_ == WillmoreSolver::DirectLu || multigrid_failed_)
       throw InvalidInputError("/mesh", std::string("the mesh is too large for the Willmore flow's direct solver: ") + e.what());
     // LU factors beyond the memory limit: multigrid from now on.
+    lu_refused_ = true;
     start_multigrid();
     return solve_by_multigrid(X);
   } catch (const NumericalError&) {
@@ -293,11 +309,12 @@ MultigridNodes WillmoreStepper::multigrid_nodes() const {
   for (int b : pattern_.x_block)
     if (b >= 0) nodes.block_is_position[b] = 1;
   nodes.edges = pattern_.edges;
+  nodes.block_group = pattern_.block_piece;
   return nodes;
 }
 
 void WillmoreStepper::start_multigrid() {
-  MultigridSolverOptions options;
+  MultigridSolverOptions options = multigrid_options_;
   options.multigrid.threads = std::min(threads_, 2);
   multigrid_ = std::make_unique<MultigridSolver>(multigrid_nodes(), options);
 }
@@ -307,6 +324,14 @@ SolveReport WillmoreStepper::solve_by_multigrid(Points& X) {
   try {
     mg = multigrid_->solve(A_, rhs_, solution_);
   } catch (const NumericalError&) {
+    // Not converged: a mesh the multigrid serves badly (strongly stretched cells converge
+    // slowly under pointwise smoothing), or a singular system. LU from now on where it fits.
+    if (solver_choice_ == WillmoreSolver::Automatic && !lu_refused_) {
+      multigrid_.reset();
+      multigrid_failed_ = true;
+      solution_ = previous_;
+      return solve_by_lu(X);
+    }
     if (shifted_) throw;
     // A singular system (linearly dependent limit bases, see solve()): shifted, and the
     // hierarchy built afresh from the shifted matrix.

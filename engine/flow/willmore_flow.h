@@ -69,13 +69,15 @@ struct WillmorePattern {
   std::vector<std::size_t> scatter_first;
   std::vector<int> scatter;
   std::vector<std::pair<int, int>> edges;  // the control mesh's edges (the multigrid's aggregation graph)
+  std::vector<int> block_piece;            // per block: the piece of its vertex or side
 };
 
 WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& table, Pieces pieces,
                                        std::vector<ConormalSide> sides);
 
 /// The linear solver of the Willmore steps. Automatic: multigrid from kMultigridFromUnknowns
-/// unknowns, LU below (and multigrid if LU's factors would exceed its memory limit).
+/// unknowns, LU below; multigrid if LU's factors would exceed its memory limit, LU if
+/// multigrid does not converge.
 enum class WillmoreSolver { Automatic, DirectLu, Multigrid };
 
 class WillmoreStepper {
@@ -100,6 +102,11 @@ class WillmoreStepper {
   const Eigen::VectorXd& rhs() const { return rhs_; }
   /// Fresh LU factorisations so far (the other steps refined stale factors).
   int factorizations() const { return solver_.factorizations(); }
+  /// The multigrid's nodes: each control vertex with its position block and 𝐇 blocks (one per
+  /// curve side with co-normals), joined by the control mesh's edges.
+  MultigridNodes multigrid_nodes() const;
+  /// Before the first solve: the multigrid's options (its threads follow set_threads()).
+  void set_multigrid_options(const MultigridSolverOptions& options) { multigrid_options_ = options; }
   /// Before the first solve: which solver to use (default Automatic).
   void set_solver(WillmoreSolver choice) { solver_choice_ = choice; }
   /// True once the steps are solved by multigrid.
@@ -115,9 +122,9 @@ class WillmoreStepper {
   const BasisTable& table_;
   /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
   void add_diagonal_shift();
-  MultigridNodes multigrid_nodes() const;
   void start_multigrid();
   SolveReport solve_by_multigrid(Points& X);
+  SolveReport solve_by_lu(Points& X);
   /// Copies the solution's positions into X. \throws NumericalError if it is not finite.
   void write_positions(Points& X) const;
   static constexpr double kSingularShift = 1e-10;  // relative to the largest diagonal entry
@@ -131,7 +138,10 @@ class WillmoreStepper {
   StaleLuSolver solver_;
   std::unique_ptr<MultigridSolver> multigrid_;  // instead of solver_ once LU's factors do not fit
   int threads_ = 1;
+  MultigridSolverOptions multigrid_options_;
   WillmoreSolver solver_choice_ = WillmoreSolver::Automatic;
+  bool lu_refused_ = false;        // LU's factors did not fit
+  bool multigrid_failed_ = false;  // multigrid did not converge: LU instead
   ElementBands bands_;                            // one band per thread
   std::vector<WillmoreElementMatrices> element_;  // one per thread
   std::vector<int> block_vertex_;  // the control vertex of each block of unknowns

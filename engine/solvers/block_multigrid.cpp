@@ -52,6 +52,7 @@ WeightRows transpose(const WeightRows& p, int cols) {
 struct BlockMultigrid::Level {
   FloatBlockMatrix a;  // the finest level's: the caller's matrix, rounded
   std::vector<char> is_position;   // per block
+  std::vector<int> group;          // per block (MultigridNodes::block_group)
   std::vector<int> node_first{0}, node_block;  // node -> its blocks
   std::vector<int> adjacent_first{0}, adjacent;  // node graph
   std::vector<double> inverse;  // per node, its block's inverse (row-major, (3m)²)
@@ -99,27 +100,34 @@ int BlockMultigrid::level_blocks(int l) const { return levels_[l]->num_blocks();
 
 namespace {
 
-/// Greedy aggregation over a node graph: returns each node's aggregate and their number.
-std::vector<int> aggregate(const std::vector<int>& adjacent_first, const std::vector<int>& adjacent, int& count) {
-  const int n = static_cast<int>(adjacent_first.size()) - 1;
+/// A node graph by rows.
+struct Graph {
+  std::vector<int> first{0}, adjacent;
+  int degree(int i) const { return first[i + 1] - first[i]; }
+};
+
+/// Greedy aggregation: a free node whose neighbours are all free takes them; the rest join
+/// a neighbouring aggregate (reached within a few passes) or start their own. Returns each
+/// node's aggregate and their number.
+std::vector<int> aggregate(const Graph& graph, int& count) {
+  const int n = static_cast<int>(graph.first.size()) - 1;
   std::vector<int> agg(n, -1);
   count = 0;
   for (int i = 0; i < n; ++i) {
     if (agg[i] >= 0) continue;
     bool free = true;
-    for (int k = adjacent_first[i]; k < adjacent_first[i + 1] && free; ++k) free = agg[adjacent[k]] < 0;
+    for (int k = graph.first[i]; k < graph.first[i + 1] && free; ++k) free = agg[graph.adjacent[k]] < 0;
     if (!free) continue;
     agg[i] = count;
-    for (int k = adjacent_first[i]; k < adjacent_first[i + 1]; ++k) agg[adjacent[k]] = count;
+    for (int k = graph.first[i]; k < graph.first[i + 1]; ++k) agg[graph.adjacent[k]] = count;
     ++count;
   }
-  // The rest join a neighbouring aggregate (reached within a few passes), or start their own.
   for (int pass = 0; pass < 3; ++pass)
     for (int i = 0; i < n; ++i) {
       if (agg[i] >= 0) continue;
-      for (int k = adjacent_first[i]; k < adjacent_first[i + 1]; ++k)
-        if (agg[adjacent[k]] >= 0) {
-          agg[i] = agg[adjacent[k]];
+      for (int k = graph.first[i]; k < graph.first[i + 1]; ++k)
+        if (agg[graph.adjacent[k]] >= 0) {
+          agg[i] = agg[graph.adjacent[k]];
           break;
         }
     }
@@ -327,6 +335,7 @@ void BlockMultigrid::build(const BlockMatrix& a) {
   auto fine = std::make_unique<Level>();
   fine->a.assign(a);
   fine->is_position = nodes_.block_is_position;
+  fine->group = nodes_.block_group.empty() ? std::vector<int>(nodes_.block_node.size(), 0) : nodes_.block_group;
   {  // nodes with blocks, numbered in node order; the graph among them
     std::vector<int> node_of(nodes_.num_nodes, -1), count(nodes_.num_nodes, 0);
     for (int node : nodes_.block_node) ++count[node];
@@ -354,21 +363,37 @@ void BlockMultigrid::build(const BlockMatrix& a) {
   while (static_cast<int>(levels_.size()) < options_.max_levels && levels_.back()->num_blocks() > options_.coarsest_blocks) {
     Level& f = *levels_.back();
     int aggregates = 0;
-    const std::vector<int> agg = aggregate(f.adjacent_first, f.adjacent, aggregates);
+    Graph graph;
+    graph.first = f.adjacent_first, graph.adjacent = f.adjacent;
+    const std::vector<int> agg = aggregate(graph, aggregates);
     if (aggregates > 0.8 * f.num_nodes()) break;  // no longer coarsening (a mesh of many pieces)
     auto c = std::make_unique<Level>();
-    // Coarse blocks: per aggregate a position block and an 𝐇 block, where a member has one.
-    std::vector<char> has(2 * static_cast<std::size_t>(aggregates), 0);
+    // Coarse blocks: per aggregate one block of each (kind, group) its members have. Groups
+    // keep apart what the fine system keeps apart: 𝐇 is discontinuous across a sharp curve,
+    // one unknown per side, and a coarse block shared by both sides could not correct that.
+    struct Key {
+      bool position;
+      int group;
+      int block;
+    };
+    std::vector<std::vector<Key>> keys(aggregates);
+    auto find = [&](int g, bool position, int group) {
+      for (const Key& k : keys[g])
+        if (k.position == position && k.group == group) return k.block;
+      return -1;
+    };
     for (int i = 0; i < f.num_nodes(); ++i)
-      for (int k = f.node_first[i]; k < f.node_first[i + 1]; ++k) has[2 * agg[i] + (f.is_position[f.node_block[k]] ? 0 : 1)] = 1;
-    std::vector<int> coarse_block(2 * static_cast<std::size_t>(aggregates), -1);
+      for (int k = f.node_first[i]; k < f.node_first[i + 1]; ++k) {
+        const int b = f.node_block[k];
+        if (find(agg[i], f.is_position[b], f.group[b]) < 0) keys[agg[i]].push_back({f.is_position[b] != 0, f.group[b], 0});
+      }
     for (int g = 0; g < aggregates; ++g) {
-      for (int kind = 0; kind < 2; ++kind)
-        if (has[2 * g + kind]) {
-          coarse_block[2 * g + kind] = c->num_blocks();
-          c->is_position.push_back(kind == 0);
-          c->node_block.push_back(coarse_block[2 * g + kind]);
-        }
+      for (Key& k : keys[g]) {
+        k.block = c->num_blocks();
+        c->is_position.push_back(k.position);
+        c->group.push_back(k.group);
+        c->node_block.push_back(k.block);
+      }
       c->node_first.push_back(static_cast<int>(c->node_block.size()));
     }
     // Coarse graph: aggregates joined by a fine edge.
@@ -384,26 +409,33 @@ void BlockMultigrid::build(const BlockMatrix& a) {
         c->adjacent_first.push_back(static_cast<int>(c->adjacent.size()));
       }
     }
-    // Prolongation: node i's weights (I − ω D⁻¹G) 1_agg over the aggregates, per block kind.
+    // Prolongation: node i's weights (I − ω D⁻¹G) 1_agg over the aggregates (G the graph's
+    // Laplacian), to the coarse
+    // blocks of the fine block's kind and group, scaled to sum 1 (constants stay constants
+    // up to a curve).
     std::vector<double> weight(aggregates, 0.0);
     std::vector<int> touched;
     std::vector<int> block_node(f.num_blocks());
     for (int i = 0; i < f.num_nodes(); ++i)
       for (int k = f.node_first[i]; k < f.node_first[i + 1]; ++k) block_node[f.node_block[k]] = i;
     for (int b = 0; b < f.num_blocks(); ++b) {
-      const int i = block_node[b], kind = f.is_position[b] ? 0 : 1;
-      const int degree = f.adjacent_first[i + 1] - f.adjacent_first[i];
+      const int i = block_node[b];
+      const int degree = graph.degree(i);
       touched.assign(1, agg[i]);
       weight[agg[i]] = degree > 0 ? 1 - kJacobiWeight : 1.0;
-      for (int k = f.adjacent_first[i]; k < f.adjacent_first[i + 1]; ++k) {
-        const int g = agg[f.adjacent[k]];
+      for (int k = graph.first[i]; k < graph.first[i + 1]; ++k) {
+        const int g = agg[graph.adjacent[k]];
         if (weight[g] == 0 && g != agg[i]) touched.push_back(g);
         weight[g] += kJacobiWeight / degree;
       }
+      const std::size_t row = f.prolongation.col.size();
+      double sum = 0;
       for (int g : touched) {
-        if (coarse_block[2 * g + kind] >= 0) f.prolongation.add(coarse_block[2 * g + kind], weight[g]);
+        const int coarse = find(g, f.is_position[b], f.group[b]);
+        if (coarse >= 0) f.prolongation.add(coarse, weight[g]), sum += weight[g];
         weight[g] = 0;
       }
+      for (std::size_t q = row; q < f.prolongation.col.size(); ++q) f.prolongation.weight[q] /= sum;
       f.prolongation.end_row();
     }
     f.restriction = transpose(f.prolongation, c->num_blocks());

@@ -6,7 +6,7 @@
 // Unknowns are grouped by node (a control vertex: its position block and its 𝐇 blocks).
 // - Coarsening: nodes are aggregated greedily over the mesh edges (a free node whose
 //   neighbours are all free takes them), and a coarse node carries one position and one 𝐇
-//   block per aggregate. The prolongation is the aggregates' indicator smoothed by one damped
+//   block per aggregate and piece of the surface. The prolongation is the aggregates' indicator smoothed by one damped
 //   Jacobi step of the mesh graph's Laplacian, the same weights for all six unknowns of a node:
 //   smooth fields on the surface are interpolated by smooth fields.
 // - Coarse matrices are Galerkin products PᵀAP, in the fine matrix's shape (block_matrix.h).
@@ -36,6 +36,9 @@ struct MultigridNodes {
   int num_nodes = 0;
   std::vector<int> block_node;                // per block: its node
   std::vector<char> block_is_position;        // per block: a position block (else a 𝐇 block)
+  /// Per block (or empty: all one): blocks of different groups never share a coarse block
+  /// (the pieces of a surface cut by sharp curves, whose 𝐇 is discontinuous across them).
+  std::vector<int> block_group;
   std::vector<std::pair<int, int>> edges;     // node pairs (the control mesh's edges)
 };
 

@@ -21,7 +21,7 @@ namespace subflow {
 
 struct MultigridSolverOptions {
   double tolerance = 1e-10;  // ‖b − A x‖ ≤ tolerance ‖b‖
-  int max_iterations = 150;  // GMRES iterations before the coarse levels are rebuilt (or, fresh, it fails)
+  int max_iterations = 300;  // GMRES iterations before the coarse levels are rebuilt (or, fresh, it fails)
   int restart = 40;
   BlockMultigrid::Options multigrid;  // its `threads` also splits GMRES's products
 };

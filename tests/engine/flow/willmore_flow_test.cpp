@@ -297,6 +297,9 @@ TEST(WillmoreFlow, AMeshTooLargeForTheDirectSolverIsSolvedByMultigrid) {
   StaleLuOptions tiny;
   tiny.max_factor_bytes = 1000;  // far below these factors
   WillmoreStepper direct(ft.basis, pattern), multigrid(ft.basis, pattern, tiny);
+  MultigridSolverOptions levels;
+  levels.multigrid.coarsest_blocks = 40;  // several levels on this small mesh
+  multigrid.set_multigrid_options(levels);
   std::vector<KnotGeometry> geometry;
   Points X = m.positions, Y = m.positions;
   for (int step = 0; step < 6; ++step) {
@@ -311,10 +314,36 @@ TEST(WillmoreFlow, AMeshTooLargeForTheDirectSolverIsSolvedByMultigrid) {
   }
   EXPECT_FALSE(direct.uses_multigrid());
   EXPECT_TRUE(multigrid.uses_multigrid());
-  // The steps agree to the solvers' accuracy (measured 1.3e-8 after 6 steps), far below the
+  // The steps agree to the solvers' accuracy (measured 1.2e-8 after 6 steps), far below the
   // motion (7.7e-2).
   EXPECT_GT((X - m.positions).cwiseAbs().maxCoeff(), 1e-2);
   EXPECT_LT((X - Y).cwiseAbs().maxCoeff(), 1e-7);
+}
+
+/// Where multigrid does not converge (here a step far stiffer than any flow takes: τ/h⁴ ≈ 8e5
+/// on a 30 x 30 sheet, where the aggregation's piecewise smooth coarse spaces no longer capture
+/// the fourth-order operator) the automatic choice goes on with LU, which fits, and the step is
+/// the direct solver's.
+TEST(WillmoreFlow, TheAutomaticSolverFallsBackToLuWhereMultigridFails) {
+  ControlMesh m = corpus::quad_grid(30, 30, 1.0);
+  for (int v = 0; v < m.num_vertices(); ++v) m.positions(v, 2) = 0.2 * std::sin(3 * m.positions(v, 0)) * std::cos(2 * m.positions(v, 1));
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, surface_pieces(t), {});
+  ASSERT_GE(3 * pattern.num_blocks, WillmoreStepper::kMultigridFromUnknowns);
+  WillmoreStepper automatic(ft.basis, pattern), direct(ft.basis, pattern);
+  direct.set_solver(WillmoreSolver::DirectLu);
+  std::vector<KnotGeometry> geometry;
+  evaluate_knot_geometry(ft.basis, m.positions, geometry);
+  Points X = m.positions, Y = m.positions;
+  automatic.assemble(geometry, X, 1.0);
+  direct.assemble(geometry, Y, 1.0);
+  const SolveReport r = automatic.solve(X);
+  direct.solve(Y);
+  EXPECT_LE(r.residual, 1e-10);
+  EXPECT_FALSE(automatic.uses_multigrid());
+  EXPECT_GE(automatic.factorizations(), 1);
+  EXPECT_LT((X - Y).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 /// With LU asked for, a system too large for it is a job error at /mesh naming the cause.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -141,6 +142,70 @@ TEST(MultigridSolver, SolvesTheWillmoreSystemLikeTheDirectSolver) {
   const MultigridReport again = solver.solve(a, b, x);
   EXPECT_FALSE(again.rebuilt);
   EXPECT_LE(again.iterations, 1);
+}
+
+/// A disk with co-normals on its boundary and on both sides of an inner ring (a sharp feature
+/// curve): the ring's vertices are fixed and carry two 𝐇 blocks each, one per side.
+ControlMesh disk_with_inner_ring(int around, int rings, double alpha) {
+  ControlMesh m = corpus::polar_disk(around, rings, 1.0);
+  auto ring = [&](int j) {
+    FeatureCurve c;
+    c.closed = true;
+    for (int i = 0; i < around; ++i) c.vertices.push_back(1 + (j - 1) * around + i);
+    return c;
+  };
+  auto radial = [&](int v) { return Eigen::Vector3d(m.positions(v, 0), m.positions(v, 1), 0).normalized(); };
+  FeatureCurve outer = ring(rings), inner = ring(rings / 2);
+  for (int v : outer.vertices) outer.conormals.push_back(std::cos(alpha) * radial(v) - std::sin(alpha) * Eigen::Vector3d::UnitZ());
+  for (int v : inner.vertices) {
+    inner.conormals.push_back(std::cos(alpha) * radial(v) + std::sin(alpha) * Eigen::Vector3d::UnitZ());
+    inner.conormals_right.push_back(-std::cos(alpha) * radial(v) + std::sin(alpha) * Eigen::Vector3d::UnitZ());
+  }
+  m.curves = {outer, inner};
+  for (int v = 0; v < m.num_vertices(); ++v) m.positions(v, 2) = 0.1 * m.positions(v, 0) * m.positions(v, 1);
+  return m;
+}
+
+TEST(MultigridSolver, HandlesCurveSidesOnSeveralLevels) {
+  const ControlMesh m = disk_with_inner_ring(32, 12, 0.3);
+  const Topology t = build_topology(m);
+  const FlowTopology ft = build_flow_topology(t, 1);
+  const Pieces pieces = surface_pieces(t);
+  const WillmorePattern pattern = build_willmore_pattern(t, ft.basis, pieces, conormal_sides(t, pieces, m.curves, m.positions));
+  WillmoreStepper stepper(ft.basis, pattern);
+  std::vector<KnotGeometry> geometry;
+  evaluate_knot_geometry(ft.basis, m.positions, geometry);
+  stepper.assemble(geometry, m.positions, 1e-3);
+  const MultigridNodes nodes = stepper.multigrid_nodes();
+  std::vector<int> blocks_of(nodes.num_nodes, 0);
+  for (int node : nodes.block_node) ++blocks_of[node];
+  EXPECT_EQ(*std::max_element(blocks_of.begin(), blocks_of.end()), 2);  // a position and its 𝐇, or two sides
+  int two_sides = 0;
+  for (std::size_t i = 0; i < pattern.sides.size(); ++i) two_sides += blocks_of[pattern.sides[i].vertex] == 2;
+  EXPECT_EQ(two_sides, 2 * 32);  // the inner ring: both sides of each of its 32 vertices
+
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>& a = stepper.matrix();
+  const Eigen::VectorXd& b = stepper.rhs();
+  UmfpackLu lu;
+  lu.factorize(a);
+  Eigen::VectorXd direct;
+  lu.solve(b, direct);
+  MultigridSolverOptions options;
+  options.multigrid.coarsest_blocks = 60;
+  MultigridSolver solver(nodes, options);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(b.size());  // the first step's start
+  for (int v = 0; v < m.num_vertices(); ++v)
+    if (pattern.x_block[v] >= 0) x.segment<3>(3 * pattern.x_block[v]) = m.positions.row(v).transpose();
+  const MultigridReport r = solver.solve(a, b, x);
+  EXPECT_GE(solver.multigrid().num_levels(), 3);
+  EXPECT_LE(r.residual, 1e-10);
+  // Slower than on the sheets (measured 115): the disk's cells are stretched, most near its
+  // valence-32 centre.
+  EXPECT_LE(r.iterations, 200);
+  double dx = 0, nx = 0;
+  for (int B = 0; B < pattern.num_blocks; ++B)
+    if (nodes.block_is_position[B]) dx += (x - direct).segment<3>(3 * B).squaredNorm(), nx += direct.segment<3>(3 * B).squaredNorm();
+  EXPECT_LT(std::sqrt(dx / nx), 1e-8);
 }
 
 TEST(MultigridSolver, TwoThreadsSolveLikeOne) {
