@@ -1,24 +1,28 @@
 #pragma once
 // Aggregation multigrid for the Willmore block system (one V-cycle as the preconditioner of
-// GMRES, multigrid_solver.h), where a direct factorisation no longer fits: at the seed's
-// Fig. 7 size, LU factors of the 255k-unknown system take 13 GB and 4 minutes.
+// GMRES, multigrid_solver.h): the solver of the larger systems, and of those whose LU factors
+// no longer fit (at the seed's Fig. 7 size they take 13 GB and 4 minutes).
 //
 // Unknowns are grouped by node (a control vertex: its position block and its 𝐇 blocks).
 // - Coarsening: nodes are aggregated greedily over the mesh edges (a free node whose
 //   neighbours are all free takes them), and a coarse node carries one position and one 𝐇
-//   block per aggregate and piece of the surface. The prolongation is the aggregates' indicator smoothed by one damped
-//   Jacobi step of the mesh graph's Laplacian, the same weights for all six unknowns of a node:
-//   smooth fields on the surface are interpolated by smooth fields.
-// - Coarse matrices are Galerkin products PᵀAP, in the fine matrix's shape (block_matrix.h).
-// - Smoothing: symmetric Gauss–Seidel over nodes, each node's whole block solved exactly. On
-//   two threads the nodes are cut in two halves at the middle of their order, and the nodes of
-//   the second half coupled to the first (a separator) are relaxed after the two halves, which
-//   are then independent: the same Gauss–Seidel, in another order. Pointwise smoothing of a position unknown alone cannot work: in the stiff regime
-//   a position and the curvature at the same vertex are coupled much more strongly than
-//   either is to itself.
+//   block per aggregate and piece of the surface. The prolongation is the aggregates'
+//   indicator smoothed by one damped Jacobi step of the mesh graph's Laplacian, the same
+//   weights for all six unknowns of a node: smooth fields on the surface are interpolated by
+//   smooth fields.
+// - Coarse matrices are Galerkin products PᵀAP, in the fine matrix's shape (block_matrix.h),
+//   in float: they only precondition.
+// - Smoothing: symmetric Gauss–Seidel over nodes, each node's whole block solved exactly.
+//   Pointwise smoothing of a position unknown alone cannot work: in the stiff regime a
+//   position and the curvature at the same vertex are coupled much more strongly than either
+//   is to itself. On two threads the nodes are cut in two halves, and the nodes of the second
+//   half coupled to the first (a separator) are relaxed after the two halves, which are then
+//   independent: the same Gauss–Seidel, in another order.
 // - The coarsest level is factored by UMFPACK.
-// Measured on the seed sizes (τ = 1e-4, a cold start to 1e-10): GMRES needs 27, 38 and 36
-// iterations on Fig. 1, 6 and 7 — about independent of the mesh size, as multigrid should be.
+// Measured on the seed sizes (τ = 1e-4, from the positions and 𝐇 = 0 to 1e-10): GMRES needs
+// 19–23, 32–35 and 32 iterations on Fig. 1, 6 and 7, about independent of the mesh size. Very
+// stiff steps (τ/h⁴ above about 1e5, h the shortest control edge) converge slowly or not at
+// all: the coarse spaces, piecewise smooth, then miss the fourth-order operator's smooth modes.
 
 #include <Eigen/Core>
 #include <cstddef>

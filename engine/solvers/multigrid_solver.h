@@ -1,14 +1,15 @@
 #pragma once
 // Solves the sequence of Willmore block systems of a flow (one per step, the pattern fixed, the
 // values drifting) by GMRES preconditioned with one V-cycle of aggregation multigrid
-// (block_multigrid.h): the solver for systems whose LU factors would not fit.
+// (block_multigrid.h).
 //
 // The finest level follows every new matrix (its node blocks are re-inverted); the coarse
 // levels are kept across steps while they serve. A solve with kept coarse levels first probes
 // a few iterations: if, at the rate they show, finishing would cost more than rebuilding the
 // hierarchy and finishing at the rate a fresh one showed, it rebuilds and goes on from there.
-// (On the Fig. 7 sheet the first steps bend it enough that one-step-old coarse levels need
-// 100–185 iterations instead of 28; later steps keep them.)
+// The kept levels are corrected through the normals' rotations since the build
+// (set_rotation): without that, one-step-old coarse levels needed 100–185 iterations instead
+// of 28 in the first steps of the Fig. 7 sheet; with it, no step of the benchmark rebuilds.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <vector>
