@@ -68,8 +68,9 @@ BasicBlockMatrix<T> BasicBlockMatrix<T>::from_scalar(const Scalar& a, std::vecto
 }
 
 template <class T>
-void BasicBlockMatrix<T>::gather(const double* scalar_values, const std::vector<int>& source) {
-  for (std::size_t k = 0; k < values_.size(); ++k) values_[k] = source[k] >= 0 ? static_cast<T>(scalar_values[source[k]]) : T(0);
+void BasicBlockMatrix<T>::gather(const double* scalar_values, const std::vector<int>& source, int part, int parts) {
+  const std::size_t n = values_.size(), begin = n * part / parts, end = n * (part + 1) / parts;
+  for (std::size_t k = begin; k < end; ++k) values_[k] = source[k] >= 0 ? static_cast<T>(scalar_values[source[k]]) : T(0);
 }
 
 namespace {

@@ -43,19 +43,22 @@ class BasicBlockMatrix {
   int size() const { return static_cast<int>(first_.size()) - 1; }
   std::size_t num_blocks() const { return col_.size(); }
 
-  /// Refills the values from scalar values of the pattern from_scalar() saw.
-  void gather(const double* scalar_values, const std::vector<int>& source);
+  /// Refills the values from scalar values of the pattern from_scalar() saw (with parts > 1,
+  /// share `part` of them, for splitting the copy over threads).
+  void gather(const double* scalar_values, const std::vector<int>& source, int part = 0, int parts = 1);
   /// This matrix with the structure and the values (rounded) of `other`.
   template <class U>
   void assign(const BasicBlockMatrix<U>& other) {
     first_ = other.first_, full_first_ = other.full_first_, col_ = other.col_, value_first_ = other.value_first_;
     copy_values(other);
   }
-  /// The values of `other`, of this matrix's structure, rounded.
+  /// The values of `other`, of this matrix's structure, rounded; with parts > 1 only those of
+  /// share `part` (for splitting the copy over threads; the values must be sized already).
   template <class U>
-  void copy_values(const BasicBlockMatrix<U>& other) {
-    values_.resize(other.values_.size());
-    for (std::size_t k = 0; k < values_.size(); ++k) values_[k] = static_cast<T>(other.values_[k]);
+  void copy_values(const BasicBlockMatrix<U>& other, int part = 0, int parts = 1) {
+    if (parts == 1) values_.resize(other.values_.size());
+    const std::size_t n = values_.size(), begin = n * part / parts, end = n * (part + 1) / parts;
+    for (std::size_t k = begin; k < end; ++k) values_[k] = static_cast<T>(other.values_[k]);
   }
 
   /// y = A x (3 size() entries each, not overlapping).

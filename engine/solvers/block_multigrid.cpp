@@ -67,29 +67,40 @@ struct BlockMultigrid::Level {
   int num_nodes() const { return static_cast<int>(node_first.size()) - 1; }
   int num_blocks() const { return static_cast<int>(is_position.size()); }
 
-  void invert_nodes() {
+  /// The inverses of the nodes' diagonal blocks, the nodes split over `threads`.
+  void invert_nodes(int threads) {
     inverse_first.assign(1, 0);
     for (int i = 0; i < num_nodes(); ++i) {
       const int m = 3 * (node_first[i + 1] - node_first[i]);
       inverse_first.push_back(inverse_first.back() + static_cast<std::size_t>(m) * m);
     }
     inverse.resize(inverse_first.back());
-    for (int i = 0; i < num_nodes(); ++i) {
-      const int first = node_first[i], m = node_first[i + 1] - first;
-      Eigen::MatrixXd d = Eigen::MatrixXd::Zero(3 * m, 3 * m);
-      for (int s = 0; s < m; ++s)
-        for (int t = 0; t < m; ++t) {
-          Eigen::Matrix<double, 3, 3, Eigen::RowMajor> block = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>::Zero();
-          a.add_block(node_block[first + s], node_block[first + t], block.data());
-          d.block<3, 3>(3 * s, 3 * t) = block;
-        }
-      Eigen::PartialPivLU<Eigen::MatrixXd> lu(d);
-      const double scale = d.cwiseAbs().maxCoeff();
-      if (!(scale > 0) || !(std::abs(lu.determinant()) > 0) || !std::isfinite(lu.determinant()))
-        throw NumericalError("multigrid: a node's block of the Willmore system is singular");
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          inverse.data() + inverse_first[i], 3 * m, 3 * m) = lu.inverse();
-    }
+    const int n = num_nodes(), chunks = std::max(1, std::min(threads, 2));
+    run_chunks(chunks, [&](int c) {
+      for (int i = n * c / chunks, end = n * (c + 1) / chunks; i < end; ++i) {
+        if (node_first[i + 1] - node_first[i] == 2) invert_node<6>(i);  // a position and its 𝐇
+        else invert_node<Eigen::Dynamic>(i);
+      }
+    });
+  }
+
+  template <int N>
+  void invert_node(int i) {
+    using Dense = Eigen::Matrix<double, N, N, Eigen::RowMajor>;
+    const int first = node_first[i], m = node_first[i + 1] - first;
+    Dense d = Dense::Zero(3 * m, 3 * m);
+    for (int s = 0; s < m; ++s)
+      for (int t = 0; t < m; ++t) {
+        double block[9] = {};
+        a.add_block(node_block[first + s], node_block[first + t], block);
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) d(3 * s + r, 3 * t + c) = block[3 * r + c];
+      }
+    const Eigen::PartialPivLU<Dense> lu(d);
+    const double determinant = lu.determinant();
+    if (!(std::abs(determinant) > 0) || !std::isfinite(determinant))
+      throw NumericalError("multigrid: a node's block of the Willmore system is singular");
+    Eigen::Map<Dense>(inverse.data() + inverse_first[i], 3 * m, 3 * m) = lu.inverse();
   }
 };
 
@@ -442,7 +453,7 @@ void BlockMultigrid::build(const BlockMatrix& a) {
     galerkin_product(f.a, f.prolongation, f.restriction, c->num_blocks(), options_.threads, c->a);
     levels_.push_back(std::move(c));
   }
-  for (std::size_t l = 0; l + 1 < levels_.size(); ++l) levels_[l]->invert_nodes();
+  for (std::size_t l = 0; l + 1 < levels_.size(); ++l) levels_[l]->invert_nodes(options_.threads);
   for (auto& level : levels_) {
     const std::size_t n = 3 * static_cast<std::size_t>(level->num_blocks());
     level->x.assign(n, 0.0), level->b.assign(n, 0.0), level->residual.assign(n, 0.0);
@@ -464,8 +475,10 @@ void BlockMultigrid::set_rotation(const std::vector<Eigen::Matrix3d>& rotation) 
 }
 
 void BlockMultigrid::refresh_fine(const BlockMatrix& a) {
-  levels_.front()->a.copy_values(a);
-  if (levels_.size() > 1) levels_.front()->invert_nodes();
+  FloatBlockMatrix& fine = levels_.front()->a;  // sized by build(), same pattern
+  const int chunks = std::max(1, std::min(options_.threads, 2));
+  run_chunks(chunks, [&](int c) { fine.copy_values(a, c, chunks); });
+  if (levels_.size() > 1) levels_.front()->invert_nodes(options_.threads);
 }
 
 namespace {

@@ -55,7 +55,10 @@ MultigridReport MultigridSolver::solve(const Matrix& a, const Eigen::VectorXd& b
     return report;
   }
   if (a_.size() == 0) a_ = BlockMatrix::from_scalar(a, source_);
-  else a_.gather(a.valuePtr(), source_);
+  else {
+    const int chunks = std::max(1, std::min(options_.multigrid.threads, 2));
+    run_chunks(chunks, [&](int c) { a_.gather(a.valuePtr(), source_, c, chunks); });
+  }
   if (stale_ || !multigrid_.built()) rebuild(report);
   else multigrid_.refresh_fine(a_);
 
