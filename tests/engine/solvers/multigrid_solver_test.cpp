@@ -23,6 +23,35 @@
 namespace subflow {
 namespace {
 
+/// UMFPACK's solution of a x = b, the reference.
+Eigen::VectorXd direct_solution(const Eigen::SparseMatrix<double, Eigen::RowMajor>& a, const Eigen::VectorXd& b) {
+  UmfpackLu lu;
+  lu.factorize(a);
+  Eigen::VectorXd x;
+  lu.solve(b, x);
+  return x;
+}
+
+/// A first step's starting guess: the positions, 𝐇 = 0.
+Eigen::VectorXd first_step_start(const WillmorePattern& pattern, const Points& X) {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(3 * pattern.num_blocks);
+  for (int v = 0; v < X.rows(); ++v)
+    if (pattern.x_block[v] >= 0) x.segment<3>(3 * pattern.x_block[v]) = X.row(v).transpose();
+  return x;
+}
+
+/// ‖x − reference‖ / ‖reference‖ over the position blocks and over the 𝐇 blocks.
+std::pair<double, double> relative_errors(const MultigridNodes& nodes, const Eigen::VectorXd& x,
+                                          const Eigen::VectorXd& reference) {
+  double dx = 0, nx = 0, dy = 0, ny = 0;
+  for (std::size_t B = 0; B < nodes.block_is_position.size(); ++B) {
+    const bool position = nodes.block_is_position[B];
+    (position ? dx : dy) += (x - reference).segment<3>(3 * B).squaredNorm();
+    (position ? nx : ny) += reference.segment<3>(3 * B).squaredNorm();
+  }
+  return {std::sqrt(dx / nx), std::sqrt(dy / ny)};
+}
+
 /// A bent hybrid sheet and its Willmore system at step size tau (Navier boundary).
 struct SheetSystem {
   SheetSystem(int n, double tau)
@@ -37,29 +66,7 @@ struct SheetSystem {
     evaluate_knot_geometry(flow.basis, mesh.positions, geometry);
     stepper.assemble(geometry, mesh.positions, tau);
   }
-  MultigridNodes nodes() const {
-    MultigridNodes nodes;
-    nodes.num_nodes = topology.num_vertices();
-    nodes.block_node.assign(pattern.num_blocks, -1);
-    nodes.block_is_position.assign(pattern.num_blocks, 0);
-    for (int v = 0; v < topology.num_vertices(); ++v) {
-      if (pattern.x_block[v] >= 0) nodes.block_node[pattern.x_block[v]] = v, nodes.block_is_position[pattern.x_block[v]] = 1;
-      if (pattern.y_block_interior[v] >= 0) nodes.block_node[pattern.y_block_interior[v]] = v;
-    }
-    nodes.edges = pattern.edges;
-    return nodes;
-  }
-  /// ‖x − reference‖ / ‖reference‖ over the position blocks and over the 𝐇 blocks.
-  std::pair<double, double> relative_errors(const Eigen::VectorXd& x, const Eigen::VectorXd& reference) const {
-    double dx = 0, nx = 0, dy = 0, ny = 0;
-    const MultigridNodes n = nodes();
-    for (int B = 0; B < pattern.num_blocks; ++B) {
-      const bool position = n.block_is_position[B];
-      (position ? dx : dy) += (x - reference).segment<3>(3 * B).squaredNorm();
-      (position ? nx : ny) += reference.segment<3>(3 * B).squaredNorm();
-    }
-    return {std::sqrt(dx / nx), std::sqrt(dy / ny)};
-  }
+  MultigridNodes nodes() const { return stepper.multigrid_nodes(); }
   ControlMesh mesh;
   Topology topology;
   FlowTopology flow;
@@ -112,19 +119,13 @@ TEST(MultigridSolver, SolvesTheWillmoreSystemLikeTheDirectSolver) {
   SheetSystem s(40, 1e-4);
   const Eigen::SparseMatrix<double, Eigen::RowMajor>& a = s.stepper.matrix();
   const Eigen::VectorXd& b = s.stepper.rhs();
-  UmfpackLu lu;
-  lu.factorize(a);
-  Eigen::VectorXd direct;
-  lu.solve(b, direct);
+  const Eigen::VectorXd direct = direct_solution(a, b);
   MultigridSolverOptions options;
   options.multigrid.coarsest_blocks = 100;
   MultigridSolver solver(s.nodes(), options);
-  // The first step's start: the positions, 𝐇 = 0.
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(b.size());
-  for (int v = 0; v < s.mesh.num_vertices(); ++v)
-    if (s.pattern.x_block[v] >= 0) x.segment<3>(3 * s.pattern.x_block[v]) = s.mesh.positions.row(v).transpose();
+  Eigen::VectorXd x = first_step_start(s.pattern, s.mesh.positions);
   const MultigridReport r = solver.solve(a, b, x);
-  const auto [position_error, curvature_error] = s.relative_errors(x, direct);
+  const auto [position_error, curvature_error] = relative_errors(s.nodes(), x, direct);
 
   EXPECT_GE(solver.multigrid().num_levels(), 3);
   EXPECT_LT(solver.multigrid().level_blocks(1), solver.multigrid().level_blocks(0) / 4);
@@ -186,26 +187,18 @@ TEST(MultigridSolver, HandlesCurveSidesOnSeveralLevels) {
 
   const Eigen::SparseMatrix<double, Eigen::RowMajor>& a = stepper.matrix();
   const Eigen::VectorXd& b = stepper.rhs();
-  UmfpackLu lu;
-  lu.factorize(a);
-  Eigen::VectorXd direct;
-  lu.solve(b, direct);
+  const Eigen::VectorXd direct = direct_solution(a, b);
   MultigridSolverOptions options;
   options.multigrid.coarsest_blocks = 60;
   MultigridSolver solver(nodes, options);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(b.size());  // the first step's start
-  for (int v = 0; v < m.num_vertices(); ++v)
-    if (pattern.x_block[v] >= 0) x.segment<3>(3 * pattern.x_block[v]) = m.positions.row(v).transpose();
+  Eigen::VectorXd x = first_step_start(pattern, m.positions);
   const MultigridReport r = solver.solve(a, b, x);
   EXPECT_GE(solver.multigrid().num_levels(), 3);
   EXPECT_LE(r.residual, 1e-10);
   // Slower than on the sheets (measured 115): the disk's cells are stretched, most near its
   // valence-32 centre.
   EXPECT_LE(r.iterations, 200);
-  double dx = 0, nx = 0;
-  for (int B = 0; B < pattern.num_blocks; ++B)
-    if (nodes.block_is_position[B]) dx += (x - direct).segment<3>(3 * B).squaredNorm(), nx += direct.segment<3>(3 * B).squaredNorm();
-  EXPECT_LT(std::sqrt(dx / nx), 1e-8);
+  EXPECT_LT(relative_errors(nodes, x, direct).first, 1e-8);
 }
 
 TEST(MultigridSolver, TwoThreadsSolveLikeOne) {
@@ -223,7 +216,7 @@ TEST(MultigridSolver, TwoThreadsSolveLikeOne) {
   // The halves of each sweep are independent, so two threads run a Gauss–Seidel in another
   // order: about as many iterations, and the same solution to the tolerance.
   EXPECT_LE(std::abs(r1.iterations - r2.iterations), 5);
-  const auto [position_error, curvature_error] = s.relative_errors(y, x);
+  const auto [position_error, curvature_error] = relative_errors(s.nodes(), y, x);
   EXPECT_LT(position_error, 1e-8);
   EXPECT_LT(curvature_error, 1e-4);
   // No race: the same V-cycle twice gives the same bits.
