@@ -82,15 +82,14 @@ MultigridReport MultigridSolver::solve(const Matrix& a, const Eigen::VectorXd& b
     }
   }
   if (!converged) {
-    const auto start_x = report.rebuilt ? Eigen::VectorXd() : Eigen::VectorXd(x);
     double initial = 0;
     const int before = report.iterations;
     converged = iterate(b, x, options_.max_iterations, report, &initial);
     if (report.rebuilt && converged && fresh_rate_ == 0 && report.iterations > before)
       fresh_rate_ = std::min(0.95, std::pow(report.residual / initial, 1.0 / (report.iterations - before)));
     if (!converged && !report.rebuilt) {  // kept coarse levels that passed the probe and then stalled
-      x = start_x;
-      rebuild(report);
+      if (!x.allFinite()) x.setZero();
+      rebuild(report);  // and go on from where GMRES stopped (its residual is no worse)
       converged = iterate(b, x, options_.max_iterations, report, &initial);
     }
   }
