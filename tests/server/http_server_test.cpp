@@ -213,6 +213,14 @@ class ServerTest : public ::testing::Test {
   json wait_state(const std::string& id, const std::string& state) {
     return wait_for(id, [&](const json& s) { return s.at("state") == state; });
   }
+  /// Two slow jobs that both workers have taken: the queue is empty again (submitted back to
+  /// back, a third could find the two queue places still taken and get 503).
+  std::pair<std::string, std::string> two_running_jobs() {
+    const std::string a = submit(slow_job()), b = submit(slow_job());
+    wait_state(a, "running");
+    wait_state(b, "running");
+    return {a, b};
+  }
   void expect_serving() { EXPECT_EQ(get("/healthz").status, 200); }
 
   std::unique_ptr<HttpServer> server_;
@@ -259,7 +267,8 @@ TEST_F(ServerTest, SubmitRunsToSuccessWithResultsInEveryFormat) {
 }
 
 TEST_F(ServerTest, ThreeJobsTwoRunOneQueuesAndCancelStopsWithinAnIteration) {
-  const std::string a = submit(slow_job()), b = submit(slow_job()), c = submit(slow_job());
+  const auto [a, b] = two_running_jobs();
+  const std::string c = submit(slow_job());
   wait_for(b, [](const json& s) { return s.at("progress").at("step").get<int>() > 2; });
   EXPECT_EQ(status(a).at("state"), "running");
   EXPECT_EQ(status(b).at("state"), "running");
@@ -344,7 +353,8 @@ TEST_F(ServerTest, LastEventIdResumeLosesAndDuplicatesNothing) {
 }
 
 TEST_F(ServerTest, QuietStreamsGetKeepAliveComments) {
-  const std::string a = submit(slow_job()), b = submit(slow_job()), queued = submit(catenoid());
+  const auto [a, b] = two_running_jobs();
+  const std::string queued = submit(catenoid());
   SseClient sse(port_, "/v1/jobs/" + queued + "/events");
   sse.read(1);                              // state: queued, then nothing while both workers are busy
   std::this_thread::sleep_for(700ms);        // keep-alive comments every 200 ms meanwhile
@@ -367,9 +377,8 @@ TEST_F(ServerTest, SecondJobOfTheSameTopologyHitsTheCache) {
 }
 
 TEST_F(ServerTest, FullQueueAnswers503WithRetryAfterAndLosesNothing) {
-  std::vector<std::string> ids;
-  for (int i = 0; i < 2; ++i) ids.push_back(submit(slow_job()));
-  for (const auto& id : ids) wait_state(id, "running");
+  const auto [a, b] = two_running_jobs();
+  std::vector<std::string> ids{a, b};
   for (int i = 0; i < 2; ++i) ids.push_back(submit(slow_job()));
   const HttpResult full = request(http::verb::post, "/v1/jobs", slow_job());
   EXPECT_EQ(full.status, 503);
@@ -493,8 +502,7 @@ TEST_F(ServerTest, ApiKeyIsEnforcedOnV1) {
 }
 
 TEST_F(ServerTest, StopCancelsRunningJobsAfterTheGraceAndEndsStreams) {
-  const std::string a = submit(slow_job()), queued_id = (submit(slow_job()), submit(slow_job()));
-  wait_state(a, "running");
+  const std::string a = two_running_jobs().first, queued_id = submit(slow_job());
   SseClient sse(port_, "/v1/jobs/" + a + "/events");
   sse.read(3);
   std::thread stopper([&] { server_->stop(); });
