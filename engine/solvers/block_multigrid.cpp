@@ -55,7 +55,12 @@ struct BlockMultigrid::Level {
   std::vector<int> group;          // per block (MultigridNodes::block_group)
   std::vector<int> node_first{0}, node_block;  // node -> its blocks
   std::vector<int> adjacent_first{0}, adjacent;  // node graph
-  std::vector<double> inverse;  // per node, its block's inverse (row-major, (3m)²)
+  // Per node, its block's inverse (row-major, (3m)², rounded to float: a preconditioner needs
+  // no more, and the sweeps read half the bytes), and the same with the nodes in reverse order
+  // (node i at total − inverse_first[i + 1]) for the backward sweeps. Read in descending
+  // order, the one array made backward sweeps of the Fig. 7 sheet 1.5x slower than forward
+  // ones (8.5 against 5.6 ms on two threads); with the copy, both take the same time.
+  std::vector<float> inverse, inverse_reversed;
   std::vector<std::size_t> inverse_first;
   WeightRows prolongation, restriction;  // from / to the next coarser level (blocks)
   std::vector<double> x, b, residual;    // 3 blocks each
@@ -75,6 +80,7 @@ struct BlockMultigrid::Level {
       inverse_first.push_back(inverse_first.back() + static_cast<std::size_t>(m) * m);
     }
     inverse.resize(inverse_first.back());
+    inverse_reversed.resize(inverse_first.back());
     const int n = num_nodes(), chunks = std::max(1, std::min(threads, 2));
     run_chunks(chunks, [&](int c) {
       for (int i = n * c / chunks, end = n * (c + 1) / chunks; i < end; ++i) {
@@ -100,7 +106,10 @@ struct BlockMultigrid::Level {
     const double determinant = lu.determinant();
     if (!(std::abs(determinant) > 0) || !std::isfinite(determinant))
       throw NumericalError("multigrid: a node's block of the Willmore system is singular");
-    Eigen::Map<Dense>(inverse.data() + inverse_first[i], 3 * m, 3 * m) = lu.inverse();
+    using FloatDense = Eigen::Matrix<float, N, N, Eigen::RowMajor>;
+    Eigen::Map<FloatDense>(inverse.data() + inverse_first[i], 3 * m, 3 * m) = lu.inverse().template cast<float>();
+    std::copy(inverse.data() + inverse_first[i], inverse.data() + inverse_first[i + 1],
+              inverse_reversed.data() + (inverse_first.back() - inverse_first[i + 1]));
   }
 };
 
@@ -486,7 +495,7 @@ namespace {
 /// x_node += ω D⁻¹ (b − A x)_node for a node of M blocks (M = 0: any number, m); `r` holds
 /// 3 m entries.
 template <int M, bool kForward>
-[[gnu::always_inline]] inline void relax_node(const FloatBlockMatrix& a, const int* blocks, int m, const double* inverse,
+[[gnu::always_inline]] inline void relax_node(const FloatBlockMatrix& a, const int* blocks, int m, const float* inverse,
                                               const double* b, double* x, double* r) {
   const int count = M > 0 ? M : m;
   double ax[3];
@@ -499,7 +508,7 @@ template <int M, bool kForward>
   const int n = 3 * count;
   for (int t = 0; t < count; ++t)
     for (int c = 0; c < 3; ++c) {
-      const double* row = inverse + (3 * t + c) * n;
+      const float* row = inverse + (3 * t + c) * n;
       double d = 0;
       for (int j = 0; j < n; ++j) d += row[j] * r[j];
       x[3 * blocks[t] + c] += kSmoothingWeight * d;
@@ -511,8 +520,10 @@ struct SweepData {
   const FloatBlockMatrix& a;
   const int* node_first;
   const int* node_block;
-  const double* inverse;
+  const float* inverse;
+  const float* inverse_reversed;
   const std::size_t* inverse_first;
+  std::size_t inverse_total;
 };
 
 /// Relaxes nodes order[0 .. count − 1] (or 0 .. count − 1 if order is null) in that order, or
@@ -526,7 +537,7 @@ template <bool kForward>
     const int i = order ? order[pos] : pos;
     const int first = d.node_first[i], m = d.node_first[i + 1] - first;
     const int* blocks = d.node_block + first;
-    const double* inverse = d.inverse + d.inverse_first[i];
+    const float* inverse = kForward ? d.inverse + d.inverse_first[i] : d.inverse_reversed + (d.inverse_total - d.inverse_first[i + 1]);
     if (m == 2) relax_node<2, kForward>(d.a, blocks, m, inverse, b, x, r);
     else relax_node<0, kForward>(d.a, blocks, m, inverse, b, x, r);
   }
@@ -547,7 +558,7 @@ void sweep_backward(const SweepData& d, const int* order, int count, const doubl
 
 void BlockMultigrid::smooth(Level& level, const double* b, double* x, bool forward) {
   const SweepData d{level.a, level.node_first.data(), level.node_block.data(), level.inverse.data(),
-                    level.inverse_first.data()};
+                    level.inverse_reversed.data(), level.inverse_first.data(), level.inverse.size()};
   auto sweep = [&](const int* order, int count, double* r) {
     forward ? sweep_forward(d, order, count, b, x, r) : sweep_backward(d, order, count, b, x, r);
   };
