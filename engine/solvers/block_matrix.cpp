@@ -56,10 +56,8 @@ BasicBlockMatrix<T> BasicBlockMatrix<T>::from_scalar(const Scalar& a, std::vecto
     static constexpr double kZeros[kFullValues] = {};
     for (std::size_t i = 0; i < full_cols.size(); ++i) {
       m.add_full(full_cols[i], kZeros);
-      for (int j = 0; j < 3; ++j) {  // column j: rows 0–2, then the padding (no source)
+      for (int j = 0; j < 3; ++j)  // column j: rows 0–2
         for (int r = 0; r < 3; ++r) source.push_back(outer[3 * b + r] + full_offsets[i] + j);
-        source.push_back(-1);
-      }
     }
     m.end_row();
   }
@@ -70,7 +68,7 @@ BasicBlockMatrix<T> BasicBlockMatrix<T>::from_scalar(const Scalar& a, std::vecto
 template <class T>
 void BasicBlockMatrix<T>::gather(const double* scalar_values, const std::vector<int>& source, int part, int parts) {
   const std::size_t n = values_.size(), begin = n * part / parts, end = n * (part + 1) / parts;
-  for (std::size_t k = begin; k < end; ++k) values_[k] = source[k] >= 0 ? static_cast<T>(scalar_values[source[k]]) : T(0);
+  for (std::size_t k = begin; k < end; ++k) values_[k] = static_cast<T>(scalar_values[source[k]]);
 }
 
 namespace {
@@ -126,7 +124,7 @@ void BasicBlockMatrix<T>::add_block(int b, int c, double* out) const {
   for (int k = full_first_[b]; k < first_[b + 1]; ++k, v += kFullValues)
     if (col_[k] == c) {
       for (int r = 0; r < 3; ++r)
-        for (int j = 0; j < 3; ++j) out[3 * r + j] += v[4 * j + r];
+        for (int j = 0; j < 3; ++j) out[3 * r + j] += v[3 * j + r];
       return;
     }
 }
@@ -140,7 +138,7 @@ typename BasicBlockMatrix<T>::Scalar BasicBlockMatrix<T>::to_scalar() const {
       for (int r = 0; r < 3; ++r) t.emplace_back(3 * b + r, 3 * col_[k] + r, *v);
     for (int k = full_first_[b]; k < first_[b + 1]; ++k, v += kFullValues)
       for (int r = 0; r < 3; ++r)
-        for (int j = 0; j < 3; ++j) t.emplace_back(3 * b + r, 3 * col_[k] + j, v[4 * j + r]);
+        for (int j = 0; j < 3; ++j) t.emplace_back(3 * b + r, 3 * col_[k] + j, v[3 * j + r]);
   }
   Scalar s(3 * size(), 3 * size());
   s.setFromTriplets(t.begin(), t.end());

@@ -5,8 +5,11 @@
 // of three (with three column indices) makes a product read half the bytes of the scalar CSR
 // matrix, and the multigrid levels built from it (block_multigrid.h) keep the same shape.
 //
-// Row b holds its scalar blocks first, then its full blocks (column by column, each column
-// padded to four values, so that a product adds whole columns in vector registers).
+// Row b holds its scalar blocks first, then its full blocks (column by column, nine values).
+// A product loads each column as four lanes, the fourth the next stored value, which it never
+// sums into the result: padding the columns to four would cost a quarter more bytes in the
+// sweeps and products, which are bound by memory (on the Fig. 7 system, 80 instead of 100 MB
+// of float values per sweep).
 // Values are double for the system itself, float for the multigrid's levels (a preconditioner
 // needs no more, and its sweeps read half the bytes).
 
@@ -29,8 +32,8 @@ class BasicBlockMatrix {
  public:
   using Scalar = Eigen::SparseMatrix<double, Eigen::RowMajor>;
   typedef double Lanes __attribute__((vector_size(32)));
-  /// Values of a full block: its three columns, each padded to four lanes with a zero.
-  static constexpr int kFullValues = 12;
+  /// Values of a full block: its three columns, column j's rows at 3 j .. 3 j + 2.
+  static constexpr int kFullValues = 9;
 
   /// The block structure of a scalar CSR matrix whose 3x3 blocks are diagonal (scalar blocks,
   /// whose three diagonal entries are equal: the first one is taken) or full, with the three
@@ -154,9 +157,12 @@ class BasicBlockMatrix {
     }
     return l;
   }
-  /// A full block (three columns of four values) times x[0 .. 2].
+  /// A full block times x[0 .. 2] in lanes 0–2 (lane 3 holds a sum of other values). The
+  /// last column is loaded from one value earlier and shifted, so as not to read past the
+  /// block (and the array).
   [[gnu::always_inline]] static Lanes full_times(const T* v, const double* x) {
-    return column(v) * x[0] + column(v + 4) * x[1] + column(v + 8) * x[2];
+    const Lanes last = column(v + 5);
+    return column(v) * x[0] + column(v + 3) * x[1] + __builtin_shufflevector(last, last, 1, 2, 3, 3) * x[2];
   }
   [[gnu::always_inline]] static Lanes column(const T* v) {
     if constexpr (std::is_same_v<T, double>) {

@@ -179,7 +179,7 @@ class RowAccumulator {
     double* out = acc_.data() + kFull * static_cast<std::size_t>(j);
     if (!full_[j]) {  // until now a multiple of I3, kept in out[0]
       full_[j] = 1;
-      out[5] = out[10] = out[0];  // the diagonal of the column layout
+      out[4] = out[8] = out[0];  // the diagonal of the column layout
     }
     for (int i = 0; i < kFull; ++i) out[i] += w * v[i];
   }
