@@ -117,6 +117,7 @@ BlockMultigrid::BlockMultigrid(MultigridNodes nodes, Options options) : nodes_(s
 BlockMultigrid::~BlockMultigrid() = default;
 
 int BlockMultigrid::level_blocks(int l) const { return levels_[l]->num_blocks(); }
+const FloatBlockMatrix& BlockMultigrid::fine_matrix() const { return levels_.front()->a; }
 
 namespace {
 

@@ -78,6 +78,8 @@ class BlockMultigrid {
   int num_levels() const { return static_cast<int>(levels_.size()); }
   /// Blocks of level l (0 = finest).
   int level_blocks(int l) const;
+  /// The finest level's matrix: the last build's or refresh's, rounded to float.
+  const FloatBlockMatrix& fine_matrix() const;
 
  private:
   struct Level;

@@ -5,8 +5,8 @@
 
 namespace subflow {
 
-Gmres::Result Gmres::solve(const Operator& apply, const Operator& precondition, const Eigen::VectorXd& b,
-                           Eigen::VectorXd& x, double tolerance, int max_iterations) {
+Gmres::Result Gmres::solve(const Operator& apply, const Operator& approximate, const Operator& precondition,
+                           const Eigen::VectorXd& b, Eigen::VectorXd& x, double tolerance, int max_iterations) {
   Result result;
   const Eigen::Index n = b.size();
   const int m = std::max(1, restart_);
@@ -45,7 +45,7 @@ Gmres::Result Gmres::solve(const Operator& apply, const Operator& precondition, 
     while (k < m && result.iterations < max_iterations) {
       precondition(basis_.col(k), directions_.col(k));
       ++result.iterations;
-      apply(directions_.col(k), basis_.col(k + 1));
+      approximate(directions_.col(k), basis_.col(k + 1));
       for (int i = 0; i <= k; ++i) {  // modified Gram–Schmidt
         hessenberg_(i, k) = basis_.col(i).dot(basis_.col(k + 1));
         basis_.col(k + 1) -= hessenberg_(i, k) * basis_.col(i);

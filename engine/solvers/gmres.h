@@ -28,7 +28,15 @@ class Gmres {
   /// Improves x (the starting guess, of b's size) until ‖b − A x‖ ≤ tolerance ‖b‖ or
   /// max_iterations preconditioner applications.
   Result solve(const Operator& apply, const Operator& precondition, const Eigen::VectorXd& b, Eigen::VectorXd& x,
-               double tolerance, int max_iterations);
+               double tolerance, int max_iterations) {
+    return solve(apply, apply, precondition, b, x, tolerance, max_iterations);
+  }
+  /// The same, with the Krylov space built by `approximate`, a cheaper approximation of A
+  /// (rounded values, say), while every cycle starts from, and the tolerance tests, the
+  /// residual of `apply` itself: a cycle that met the tolerance for the approximation but not
+  /// for A is followed by another.
+  Result solve(const Operator& apply, const Operator& approximate, const Operator& precondition, const Eigen::VectorXd& b,
+               Eigen::VectorXd& x, double tolerance, int max_iterations);
 
  private:
   int restart_;

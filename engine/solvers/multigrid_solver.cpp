@@ -31,16 +31,25 @@ void MultigridSolver::rebuild(MultigridReport& report) {
 
 bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, MultigridReport& report,
                               double* initial_residual) {
-  const Gmres::Operator apply = [this](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
-    const int n = a_.size();
+  auto product = [this](const auto& a, const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
+    const int n = a.size();
     if (options_.multigrid.threads > 1)
-      run_chunks(2, [&](int c) { c == 0 ? a_.multiply_rows(0, n / 2, v.data(), out.data()) : a_.multiply_rows(n / 2, n, v.data(), out.data()); });
+      run_chunks(2, [&](int c) { c == 0 ? a.multiply_rows(0, n / 2, v.data(), out.data()) : a.multiply_rows(n / 2, n, v.data(), out.data()); });
     else
-      a_.multiply(v.data(), out.data());
+      a.multiply(v.data(), out.data());
+  };
+  const Gmres::Operator apply = [&](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
+    product(a_, v, out);
+  };
+  // The Krylov space is built with the finest level's float copy of the matrix, which reads
+  // about half the bytes; each GMRES cycle starts from (and the tolerance tests) the residual
+  // of the double matrix.
+  const Gmres::Operator approximate = [&](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
+    product(multigrid_.fine_matrix(), v, out);
   };
   const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
                                               Eigen::Ref<Eigen::VectorXd> out) { multigrid_.apply(v.data(), out.data()); };
-  const Gmres::Result r = krylov_.solve(apply, precondition, b, x, options_.tolerance, max_iterations);
+  const Gmres::Result r = krylov_.solve(apply, approximate, precondition, b, x, options_.tolerance, max_iterations);
   report.iterations += r.iterations;
   report.residual = r.residual;
   if (initial_residual) *initial_residual = r.initial_residual;

@@ -90,5 +90,37 @@ TEST(Gmres, StopsAtTheIterationBudgetWithoutClaimingConvergence) {
   EXPECT_LT(r.residual, 1.0);  // the minimal residual never grows
 }
 
+TEST(Gmres, AKrylovSpaceOfAnApproximateMatrixStillMeetsTheToleranceForTheTrueOne) {
+  // The space built with A's entries perturbed by up to 1e-4 relative (far more than rounding
+  // to float): a cycle that solves the approximation to 1e-12 leaves a true residual near 1e-4,
+  // so the solver must go on with further cycles from A's own residual.
+  const int n = 300;
+  const Eigen::SparseMatrix<double> a = convection_matrix(n, 4);
+  Eigen::SparseMatrix<double> approximation = a;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1e-4, 1e-4);
+  for (int k = 0; k < approximation.nonZeros(); ++k) approximation.valuePtr()[k] *= 1 + u(rng);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, 1, -2);
+  const Eigen::VectorXd exact = Eigen::SparseLU<Eigen::SparseMatrix<double>>(a).solve(b);
+  const Eigen::VectorXd inverse_diagonal = a.diagonal().cwiseInverse();
+  const Gmres::Operator jacobi = [&](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
+    out = inverse_diagonal.cwiseProduct(v);
+  };
+  Gmres gmres(200);  // no restart needed for the approximation alone
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+  Gmres::Result r = gmres.solve(product(approximation), jacobi, b, x, 1e-12, 2000);
+  ASSERT_TRUE(r.converged);
+  const int alone = r.iterations;
+  EXPECT_GT((b - a * x).norm() / b.norm(), 1e-9);  // the approximation's solution is not A's
+
+  x.setZero();
+  r = gmres.solve(product(a), product(approximation), jacobi, b, x, 1e-12, 2000);
+  ASSERT_TRUE(r.converged) << r.iterations << " iterations, residual " << r.residual;
+  EXPECT_GT(r.iterations, alone);  // further cycles after the first
+  EXPECT_NEAR(r.residual, (b - a * x).norm() / b.norm(), 1e-14);
+  EXPECT_LE(r.residual, 1e-12);
+  EXPECT_LT((x - exact).norm() / exact.norm(), 1e-9);
+}
+
 }  // namespace
 }  // namespace subflow
