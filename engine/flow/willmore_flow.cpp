@@ -88,11 +88,15 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
   std::copy(outer.begin(), outer.end(), p.matrix.outerIndexPtr());
   std::copy(inner.begin(), inner.end(), p.matrix.innerIndexPtr());
   std::fill(p.matrix.valuePtr(), p.matrix.valuePtr() + inner.size(), 0.0);
-  // Scatter: offset of each block within its scalar rows.
+  p.blocks = BlockMatrix::from_scalar(p.matrix, p.block_source);
+  // Scatter: where each block's values start in p.blocks, through the scalar entry of its
+  // first row and column.
+  std::vector<int> value_of(inner.size(), -1);
+  for (std::size_t k = 0; k < p.block_source.size(); ++k) value_of[p.block_source[k]] = static_cast<int>(k);
   auto position = [&](int R, int C) {
     if (R < 0 || C < 0) return -1;
     const auto k = std::lower_bound(row[R].begin(), row[R].end(), C) - row[R].begin();
-    return offset[R][static_cast<std::size_t>(k)];
+    return value_of[outer[3 * R] + offset[R][static_cast<std::size_t>(k)]];
   };
   p.scatter_first.push_back(0);
   int current = 0;
@@ -123,7 +127,12 @@ WillmorePattern build_willmore_pattern(const Topology& t, const BasisTable& tabl
 }
 
 WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver)
-    : table_(table), pattern_(pattern), A_(pattern.matrix), rhs_(3 * pattern.num_blocks), solver_(solver) {
+    : table_(table),
+      pattern_(pattern),
+      system_(pattern.blocks),
+      A_(pattern.matrix),
+      rhs_(3 * pattern.num_blocks),
+      solver_(solver) {
   block_vertex_.assign(pattern.num_blocks, -1);
   for (int v = 0; v < static_cast<int>(pattern.x_block.size()); ++v) {
     if (pattern.x_block[v] >= 0) block_vertex_[pattern.x_block[v]] = v;
@@ -140,7 +149,7 @@ void WillmoreStepper::set_threads(int threads) {
 
 void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau) {
   if (element_.empty()) set_threads(1);
-  std::fill(A_.valuePtr(), A_.valuePtr() + A_.nonZeros(), 0.0);
+  std::fill(system_.values(), system_.values() + system_.num_values(), 0.0);
   rhs_.setZero();
   normal_.assign(table_.num_control, Eigen::Vector3d::Zero());
   // Boundary integrals: ½ b on the rows of the sides' 𝐇 blocks.
@@ -155,9 +164,8 @@ void WillmoreStepper::assemble(const std::vector<KnotGeometry>& geometry, const 
 void WillmoreStepper::assemble_elements(const std::vector<int>& elements, const std::vector<KnotGeometry>& geometry,
                                         const Points& X, double tau, WillmoreElementMatrices& element) {
   const WillmorePattern& p = pattern_;
-  double* const values = A_.valuePtr();
+  double* const values = system_.values();
   double* const rhs = rhs_.data();
-  const int* const outer = A_.outerIndexPtr();
   for (const int e : elements) {
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
@@ -175,35 +183,26 @@ void WillmoreStepper::assemble_elements(const std::vector<int>& elements, const 
     const std::size_t packed = element.packed_size(), full = element.transport_stride();
     for (int a = 0; a < n; ++a) {
       const int xa = p.x_block[s[a]], ya = y_of[a];
-      // The three scalar rows of a block row have equal length: row 3R + r starts r·width on.
-      double* x_rows = xa >= 0 ? values + outer[3 * xa] : nullptr;
-      const int x_width = xa >= 0 ? outer[3 * xa + 1] - outer[3 * xa] : 0;
-      double* y_rows = ya >= 0 ? values + outer[3 * ya] : nullptr;
-      const int y_width = ya >= 0 ? outer[3 * ya + 1] - outer[3 * ya] : 0;
       for (int b = 0; b < n; ++b) {
         const int* kab = k + 4 * (static_cast<std::size_t>(a) * n + b);
         const std::size_t ab = element.packed_index(a, b), a_b = static_cast<std::size_t>(a) * n + b;
         const double m = upper[ab], l = upper[packed + ab];
         const bool b_moves = p.x_block[s[b]] >= 0;
         if (xa >= 0) {
-          if (kab[0] >= 0)
-            for (int r = 0; r < 3; ++r) x_rows[r * x_width + kab[0]] += m;
-          if (kab[1] >= 0) {
+          if (kab[0] >= 0) values[kab[0]] += m;
+          if (kab[1] >= 0) {  // the full block, column by column (BlockMatrix::kFullValues)
             static constexpr int kIndex[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
-            for (int r = 0; r < 3; ++r) {
-              double* entry = x_rows + r * x_width + kab[1];
-              for (int c = 0; c < 3; ++c)
-                entry[c] += tau * (upper[(2 + kIndex[r][c]) * packed + ab] - transport[(3 * r + c) * full + a_b]);
-            }
+            double* entry = values + kab[1];
+            for (int c = 0; c < 3; ++c)
+              for (int r = 0; r < 3; ++r)
+                entry[3 * c + r] += tau * (upper[(2 + kIndex[r][c]) * packed + ab] - transport[(3 * r + c) * full + a_b]);
           }
           if (b_moves)
             for (int r = 0; r < 3; ++r) rhs[3 * xa + r] += m * X(s[b], r);
         }
         if (ya >= 0) {
-          if (kab[2] >= 0)
-            for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[2]] += 0.5 * l;
-          if (kab[3] >= 0)
-            for (int r = 0; r < 3; ++r) y_rows[r * y_width + kab[3]] += m;
+          if (kab[2] >= 0) values[kab[2]] += 0.5 * l;
+          if (kab[3] >= 0) values[kab[3]] += m;
           if (!b_moves)
             for (int r = 0; r < 3; ++r) rhs[3 * ya + r] -= 0.5 * l * X(s[b], r);
         }
@@ -213,15 +212,15 @@ void WillmoreStepper::assemble_elements(const std::vector<int>& elements, const 
 }
 
 void WillmoreStepper::add_diagonal_shift() {
+  double* const values = system_.values();
   if (diagonal_.empty()) {
-    for (int i = 0; i < A_.outerSize(); ++i)
-      for (int k = A_.outerIndexPtr()[i]; k < A_.outerIndexPtr()[i + 1]; ++k)
-        if (A_.innerIndexPtr()[k] == i) diagonal_.push_back(k);
+    for (int b = 0; b < system_.size(); ++b)
+      if (const std::ptrdiff_t k = system_.value_index(b, b); k >= 0) diagonal_.push_back(static_cast<std::size_t>(k));
     double largest = 0;
-    for (const int k : diagonal_) largest = std::max(largest, std::abs(A_.valuePtr()[k]));
+    for (const std::size_t k : diagonal_) largest = std::max(largest, std::abs(values[k]));
     shift_ = kSingularShift * largest;
   }
-  for (const int k : diagonal_) A_.valuePtr()[k] += shift_;
+  for (const std::size_t k : diagonal_) values[k] += shift_;
 }
 
 SolveReport WillmoreStepper::solve(Points& X) {
@@ -269,6 +268,7 @@ SolveReport WillmoreStepper::solve_by_lu(Points& X) {
   SolveReport report;
   StaleLuReport lu;
   try {
+    system_.scatter(pattern_.block_source, A_);
     lu = solver_.solve(A_, rhs_, solution_);
   } catch (const CapacityError& e) {
     if (solver_choice_ == WillmoreSolver::DirectLu || multigrid_failed_)
@@ -286,6 +286,7 @@ SolveReport WillmoreStepper::solve_by_lu(Points& X) {
     // them. Kept for the rest of the run (assemble() adds it again).
     shifted_ = true;
     add_diagonal_shift();
+    system_.scatter(pattern_.block_source, A_);
     lu = solver_.solve(A_, rhs_, solution_);
   }
   if (lu.factorized) factored_normal_ = normal_;
@@ -322,7 +323,7 @@ void WillmoreStepper::start_multigrid() {
 SolveReport WillmoreStepper::solve_by_multigrid(Points& X) {
   MultigridReport mg;
   try {
-    mg = multigrid_->solve(A_, rhs_, solution_);
+    mg = multigrid_->solve(system_, rhs_, solution_);
   } catch (const NumericalError&) {
     // Not converged: a mesh the multigrid serves badly (strongly stretched cells converge
     // slowly under pointwise smoothing), or a singular system. LU from now on where it fits.
@@ -339,7 +340,7 @@ SolveReport WillmoreStepper::solve_by_multigrid(Points& X) {
     add_diagonal_shift();
     multigrid_->invalidate();
     solution_ = previous_;
-    mg = multigrid_->solve(A_, rhs_, solution_);
+    mg = multigrid_->solve(system_, rhs_, solution_);
   }
   if (mg.rebuilt) factored_normal_ = normal_;
   SolveReport report;

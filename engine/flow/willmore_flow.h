@@ -63,9 +63,13 @@ struct WillmorePattern {
   /// Full 3x3 blocks for the coupling (position rows, 𝐇 columns), diagonals alone for the mass
   /// and stiffness blocks; the three scalar rows of a block row have the same length.
   Eigen::SparseMatrix<double, Eigen::RowMajor> matrix;
+  /// The same pattern as a block matrix (one value per mass or stiffness block), which the
+  /// steps assemble into; `block_source` maps it to `matrix` (BlockMatrix::from_scalar).
+  BlockMatrix blocks;
+  std::vector<int> block_source;
   std::vector<int> y_of_support;      // parallel to BasisTable::support: 𝐇 block of (a, piece of e), or -1
-  /// Per element: for each (a, b) of its support, the offsets of its 4 blocks (XX, XY, YX, YY)
-  /// within the scalar rows of a's block rows, or -1.
+  /// Per element: for each (a, b) of its support, where its 4 blocks (XX, XY, YX, YY) start
+  /// among the values of `blocks`, or -1.
   std::vector<std::size_t> scatter_first;
   std::vector<int> scatter;
   std::vector<std::pair<int, int>> edges;  // the control mesh's edges (the multigrid's aggregation graph)
@@ -97,8 +101,11 @@ class WillmoreStepper {
   /// \throws NumericalError if the system cannot be solved to the tolerance.
   SolveReport solve(Points& X);
 
-  /// The assembled block system (for benchmarks and tests of the solver).
-  const Eigen::SparseMatrix<double, Eigen::RowMajor>& matrix() const { return A_; }
+  /// The assembled block system (for benchmarks and tests of the solver), in scalar form.
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>& matrix() const {
+    system_.scatter(pattern_.block_source, A_);
+    return A_;
+  }
   const Eigen::VectorXd& rhs() const { return rhs_; }
   /// Fresh LU factorisations so far (the other steps refined stale factors).
   int factorizations() const { return solver_.factorizations(); }
@@ -115,12 +122,12 @@ class WillmoreStepper {
   int multigrid_builds() const { return multigrid_ ? multigrid_->builds() : 0; }
 
  private:
-  /// Adds the elements' shares into A_, rhs_ and normal_.
+  /// Adds the elements' shares into system_, rhs_ and normal_.
   void assemble_elements(const std::vector<int>& elements, const std::vector<KnotGeometry>& geometry, const Points& X,
                          double tau, WillmoreElementMatrices& element);
 
   const BasisTable& table_;
-  /// Adds shift_ to every diagonal entry of A_ (computing the entries and shift_ on first use).
+  /// Adds shift_ to every diagonal entry of system_ (computing the entries and shift_ on first use).
   void add_diagonal_shift();
   void start_multigrid();
   SolveReport solve_by_multigrid(Points& X);
@@ -130,10 +137,11 @@ class WillmoreStepper {
   static constexpr double kSingularShift = 1e-10;  // relative to the largest diagonal entry
 
   const WillmorePattern& pattern_;
-  Eigen::SparseMatrix<double, Eigen::RowMajor> A_;
+  BlockMatrix system_;  // assembled here; the multigrid solves it as it is
+  mutable Eigen::SparseMatrix<double, Eigen::RowMajor> A_;  // its scalar form, for LU (and matrix())
   bool shifted_ = false;
   double shift_ = 0;
-  std::vector<int> diagonal_;  // value indices of A_'s diagonal
+  std::vector<std::size_t> diagonal_;  // value indices of system_'s diagonal blocks (multiples of I3)
   Eigen::VectorXd rhs_, solution_, previous_, older_, guess_;  // the last three solutions give the next guess
   StaleLuSolver solver_;
   std::unique_ptr<MultigridSolver> multigrid_;  // instead of solver_ once LU's factors do not fit

@@ -71,6 +71,31 @@ void BasicBlockMatrix<T>::gather(const double* scalar_values, const std::vector<
   for (std::size_t k = begin; k < end; ++k) values_[k] = static_cast<T>(scalar_values[source[k]]);
 }
 
+template <class T>
+void BasicBlockMatrix<T>::scatter(const std::vector<int>& source, Scalar& a) const {
+  double* out = a.valuePtr();
+  const int* outer = a.outerIndexPtr();
+  for (int b = 0; b < size(); ++b) {
+    std::size_t k = value_first_[b];
+    for (int e = first_[b]; e < full_first_[b]; ++e, ++k) {
+      const int offset = source[k] - outer[3 * b];  // within the block's three scalar rows
+      for (int r = 0; r < 3; ++r) out[outer[3 * b + r] + offset] = static_cast<double>(values_[k]);
+    }
+    for (int e = full_first_[b]; e < first_[b + 1]; ++e)
+      for (int i = 0; i < kFullValues; ++i, ++k) out[source[k]] = static_cast<double>(values_[k]);
+  }
+}
+
+template <class T>
+std::ptrdiff_t BasicBlockMatrix<T>::value_index(int b, int c) const {
+  std::size_t k = value_first_[b];
+  for (int e = first_[b]; e < full_first_[b]; ++e, ++k)
+    if (col_[e] == c) return static_cast<std::ptrdiff_t>(k);
+  for (int e = full_first_[b]; e < first_[b + 1]; ++e, k += kFullValues)
+    if (col_[e] == c) return static_cast<std::ptrdiff_t>(k);
+  return -1;
+}
+
 namespace {
 
 // The products of a range of rows, compiled for AVX2 (four lanes in one register, fused

@@ -49,6 +49,16 @@ class BasicBlockMatrix {
   /// Refills the values from scalar values of the pattern from_scalar() saw (with parts > 1,
   /// share `part` of them, for splitting the copy over threads).
   void gather(const double* scalar_values, const std::vector<int>& source, int part = 0, int parts = 1);
+  /// The inverse: writes the values into `a`, of the pattern from_scalar() built this matrix
+  /// and `source` from (a scalar block into its three diagonal entries).
+  void scatter(const std::vector<int>& source, Scalar& a) const;
+
+  /// The stored values, for filling them in place: block (b, c) starts at value_index(b, c)
+  /// (one value, or kFullValues in the full layout).
+  T* values() { return values_.data(); }
+  std::size_t num_values() const { return values_.size(); }
+  /// Where block (b, c)'s values start, or −1 if it is not stored.
+  std::ptrdiff_t value_index(int b, int c) const;
   /// This matrix with the structure and the values (rounded) of `other`.
   template <class U>
   void assign(const BasicBlockMatrix<U>& other) {

@@ -21,7 +21,7 @@ MultigridSolver::MultigridSolver(MultigridNodes nodes, MultigridSolverOptions op
 
 void MultigridSolver::rebuild(MultigridReport& report) {
   const auto start = Clock::now();
-  multigrid_.build(a_);
+  multigrid_.build(*a_);
   build_seconds_ = seconds_since(start);
   fresh_rate_ = 0;
   stale_ = false;
@@ -39,7 +39,7 @@ bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int 
       a.multiply(v.data(), out.data());
   };
   const Gmres::Operator apply = [&](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
-    product(a_, v, out);
+    product(*a_, v, out);
   };
   // The Krylov space is built with the finest level's float copy of the matrix, which reads
   // about half the bytes; each GMRES cycle starts from (and the tolerance tests) the residual
@@ -57,19 +57,24 @@ bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int 
 }
 
 MultigridReport MultigridSolver::solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  if (copy_.size() == 0) copy_ = BlockMatrix::from_scalar(a, source_);
+  else {
+    const int chunks = std::max(1, std::min(options_.multigrid.threads, 2));
+    run_chunks(chunks, [&](int c) { copy_.gather(a.valuePtr(), source_, c, chunks); });
+  }
+  return solve(copy_, b, x);
+}
+
+MultigridReport MultigridSolver::solve(const BlockMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   MultigridReport report;
   if (x.size() != b.size()) x = Eigen::VectorXd::Zero(b.size());
   if (b.norm() == 0) {
     x.setZero();
     return report;
   }
-  if (a_.size() == 0) a_ = BlockMatrix::from_scalar(a, source_);
-  else {
-    const int chunks = std::max(1, std::min(options_.multigrid.threads, 2));
-    run_chunks(chunks, [&](int c) { a_.gather(a.valuePtr(), source_, c, chunks); });
-  }
+  a_ = &a;
   if (stale_ || !multigrid_.built()) rebuild(report);
-  else multigrid_.refresh_fine(a_);
+  else multigrid_.refresh_fine(a);
 
   bool converged = false;
   if (!report.rebuilt && fresh_rate_ > 0) {

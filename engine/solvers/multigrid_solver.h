@@ -46,6 +46,9 @@ class MultigridSolver {
   /// calls.
   /// \throws NumericalError if the iterations do not reach the tolerance even with a fresh
   ///         hierarchy, or a node block or the coarsest matrix is singular.
+  MultigridReport solve(const BlockMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  /// The same for the scalar form of such a matrix (BlockMatrix::from_scalar), copied into
+  /// block form at each call.
   MultigridReport solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
   /// Per block, the rotation since the hierarchy was last built (BlockMultigrid::set_rotation);
   /// cleared by a rebuild (report.rebuilt tells the caller).
@@ -65,8 +68,9 @@ class MultigridSolver {
   static constexpr int kProbeIterations = 4;
 
   MultigridSolverOptions options_;
-  BlockMatrix a_;
-  std::vector<int> source_;  // a_'s values in the scalar matrix
+  const BlockMatrix* a_ = nullptr;  // the matrix of the solve under way
+  BlockMatrix copy_;                // a scalar matrix's, in block form
+  std::vector<int> source_;         // copy_'s values in the scalar matrix
   BlockMultigrid multigrid_;
   Gmres krylov_;
   bool stale_ = true;
