@@ -102,6 +102,24 @@ TEST(BlockMatrix, HoldsTheWillmoreSystemAndMultipliesLikeTheScalarMatrix) {
   blocks.multiply(x.data(), y.data());
   const Eigen::VectorXd expected_b = b * x;
   EXPECT_LT((y - expected_b).norm(), 1e-14 * expected_b.norm());
+  // Back into scalar form (the direct solver's): every entry, a multiple of I3 into all three
+  // diagonal entries, exactly.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> back = a;
+  std::fill(back.valuePtr(), back.valuePtr() + back.nonZeros(), 0.0);
+  blocks.scatter(source, back);
+  EXPECT_EQ(Eigen::MatrixXd(back - b).cwiseAbs().maxCoeff(), 0.0);
+  // Blocks found in place: the diagonal ones (multiples of I3) and a coupling block.
+  for (int r = 0; r < blocks.size(); ++r) {
+    const std::ptrdiff_t k = blocks.value_index(r, r);
+    ASSERT_GE(k, 0);
+    EXPECT_EQ(blocks.values()[k], b.coeff(3 * r, 3 * r));
+  }
+  const int x0 = s.pattern.x_block[s.mesh.num_vertices() / 2], y0 = s.pattern.y_block_interior[s.mesh.num_vertices() / 2];
+  ASSERT_GE(x0, 0);
+  const std::ptrdiff_t full = blocks.value_index(x0, y0);
+  ASSERT_GE(full, 0);
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) EXPECT_EQ(blocks.values()[full + 3 * c + r], b.coeff(3 * x0 + r, 3 * y0 + c));
 }
 
 TEST(BlockMatrix, RejectsBlocksThatAreNeitherDiagonalNorFull) {
