@@ -49,7 +49,11 @@ struct MultigridNodes {
 class BlockMultigrid {
  public:
   struct Options {
-    int smoothing_steps = 2;      // Gauss–Seidel sweeps before and after the coarse correction
+    // Gauss–Seidel sweeps before and after the coarse correction. 3 rather than 2: the fine
+    // sweeps a step needs grow a little (Fig. 7 sheet: 94 instead of 86), but the iterations
+    // fall (15.6 instead of 21.4), and with them GMRES's own products and orthogonalisation:
+    // solve 0.67–0.79 against 0.76–0.83 s per step; 4 is slower again (12.6 iterations, 101 sweeps).
+    int smoothing_steps = 3;
     int coarsest_blocks = 1500;   // stop coarsening at this size (factored directly)
     int max_levels = 12;
     int threads = 1;              // 1 or 2: sweeps and products split in two decoupled halves

@@ -149,13 +149,13 @@ TEST(MultigridSolver, SolvesTheWillmoreSystemLikeTheDirectSolver) {
   EXPECT_LT(solver.multigrid().level_blocks(1), solver.multigrid().level_blocks(0) / 4);
   EXPECT_TRUE(r.rebuilt);
   EXPECT_LE(r.residual, 1e-10);
-  // The positions agree with the direct solution to 1e-8 (measured 2.7e-10); 𝐇 to 1e-4
-  // (measured 6.7e-6): its rough tangential part is held only by the mass matrix, the system's
+  // The positions agree with the direct solution to 1e-8 (measured 4.8e-10); 𝐇 to 1e-4
+  // (measured 8.4e-6): its rough tangential part is held only by the mass matrix, the system's
   // weakest direction, where a residual of 1e-10 leaves the most error in either solution.
   EXPECT_LT(position_error, 1e-8);
   EXPECT_LT(curvature_error, 1e-4);
-  // Multigrid's convergence, about independent of the mesh size (measured here 35; 19–32 from
-  // the same start on the seed's Fig. 1, 6 and 7 sheets).
+  // Multigrid's convergence, about independent of the mesh size (measured here 39 with three
+  // smoothing sweeps each way, 35 with two).
   EXPECT_LE(r.iterations, 50);
   // The next solve (the same system, from the solution) keeps the hierarchy.
   const MultigridReport again = solver.solve(a, b, x);
@@ -213,7 +213,7 @@ TEST(MultigridSolver, HandlesCurveSidesOnSeveralLevels) {
   const MultigridReport r = solver.solve(a, b, x);
   EXPECT_GE(solver.multigrid().num_levels(), 3);
   EXPECT_LE(r.residual, 1e-10);
-  // Slower than on the sheets (measured 115): the disk's cells are stretched, most near its
+  // Slower than on the sheets (measured 104): the disk's cells are stretched, most near its
   // valence-32 centre.
   EXPECT_LE(r.iterations, 200);
   EXPECT_LT(relative_errors(nodes, x, direct).first, 1e-8);
