@@ -140,6 +140,8 @@ void BM_WillmoreStep(benchmark::State& state, bench::SeedSize size, int threads,
   state.counters["multigrid"] = w.stepper.uses_multigrid();
   state.counters["rebuilds"] = w.stepper.multigrid_builds() - builds_before;
   state.counters["vertices"] = w.topology.num_vertices();
+  state.counters["triangles"] = size.sheet_triangles();
+  state.counters["quads"] = size.sheet_quads();
   state.counters["unknowns"] = 3 * w.pattern.num_blocks;
   state.counters["nonzeros"] = static_cast<double>(w.pattern.matrix.nonZeros());
 }
@@ -149,11 +151,15 @@ BENCHMARK_CAPTURE(BM_WillmoreStep, fig7, bench::kFig7, 1)->Unit(benchmark::kMill
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig7_2threads, bench::kFig7, 2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig1_lu, bench::kFig1, 1, WillmoreSolver::DirectLu)->Unit(benchmark::kMillisecond)->Iterations(20);
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6_lu, bench::kFig6, 1, WillmoreSolver::DirectLu)->Unit(benchmark::kMillisecond)->Iterations(20);
-// Knot geometry and assembly on two threads (FlowContext::threads); wall time, the solve stays on one.
+// Knot geometry, assembly and the multigrid solve on two threads (FlowContext::threads); wall time.
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig1_2threads, bench::kFig1, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
 BENCHMARK_CAPTURE(BM_WillmoreStep, fig6_2threads, bench::kFig6, 2)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
+// Beyond the seed: a sheet of 64,000 triangles and 10,880 quads (74,880 patches, 43k vertices,
+// 255k unknowns), twice Fig. 7's patches.
+constexpr bench::SeedSize kTwiceFig7{"twice_fig7", 64000, 10880, 268, 160, 68};
+BENCHMARK_CAPTURE(BM_WillmoreStep, twice_fig7_2threads, kTwiceFig7, 2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 
-/// Assembly alone (knot geometry fixed): for Fig. 7, whose solve is refused.
+/// Assembly alone (knot geometry fixed).
 void BM_WillmoreAssemble(benchmark::State& state, bench::SeedSize size, int threads) {
   WillmoreSetup w(size);
   w.stepper.set_threads(threads);

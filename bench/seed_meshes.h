@@ -12,18 +12,26 @@ namespace subflow::bench {
 
 struct SeedSize {
   const char* figure;
-  int triangles, quads;
+  int triangles, quads;  // the seed's counts
   int nx, ny, quad_columns;
+  // The sheet's own counts.
+  constexpr int sheet_triangles() const { return 2 * (nx - quad_columns) * ny; }
+  constexpr int sheet_quads() const { return quad_columns * ny; }
 };
 
 // Table 5 counts: Fig. 8 3072 tri / 5120 quad, Fig. 9 1408 / 2048, Fig. 1 1088 / 3096,
-// Fig. 6 2990 / 1449, Fig. 7 24960 / 10880. Columns chosen to give exactly those counts
-// where they factor (Fig. 1 and 6 within a few faces).
+// Fig. 6 2990 / 1449, Fig. 7 24960 / 10880. Columns chosen to give exactly those counts; Fig. 1's
+// do not factor into a sheet of reasonable width (exact needs 8 rows of 455 cells), so its sheet
+// has 40 quads fewer.
 inline constexpr SeedSize kFig8{"fig8", 3072, 5120, 104, 64, 80};
 inline constexpr SeedSize kFig9{"fig9", 1408, 2048, 86, 32, 64};
 inline constexpr SeedSize kFig1{"fig1", 1088, 3096, 225, 16, 191};  // 1088 tri, 3056 quads
-inline constexpr SeedSize kFig6{"fig6", 2990, 1449, 49, 65, 26};    // 2990 tri, 1690 quads
-inline constexpr SeedSize kFig7{"fig7", 24960, 10880, 268, 160, 68};
+inline constexpr SeedSize kFig6{"fig6", 2990, 1449, 128, 23, 63};
+inline constexpr SeedSize kFig7{"fig7", 24960, 10880, 146, 160, 68};
+
+constexpr bool exact(const SeedSize& s) { return s.sheet_triangles() == s.triangles && s.sheet_quads() == s.quads; }
+static_assert(exact(kFig8) && exact(kFig9) && exact(kFig6) && exact(kFig7));
+static_assert(kFig1.sheet_triangles() == kFig1.triangles && kFig1.sheet_quads() == kFig1.quads - 40);
 
 inline ControlMesh seed_sheet(const SeedSize& s) {
   ControlMesh m;
