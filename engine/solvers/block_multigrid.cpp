@@ -72,8 +72,8 @@ struct BlockMultigrid::Level {
   int num_nodes() const { return static_cast<int>(node_first.size()) - 1; }
   int num_blocks() const { return static_cast<int>(is_position.size()); }
 
-  /// The inverses of the nodes' diagonal blocks, the nodes split over `threads`.
-  void invert_nodes(int threads) {
+  /// The inverses of the nodes' diagonal blocks, the nodes split in halves over `owner`'s threads.
+  void invert_nodes(const BlockMultigrid& owner) {
     inverse_first.assign(1, 0);
     for (int i = 0; i < num_nodes(); ++i) {
       const int m = 3 * (node_first[i + 1] - node_first[i]);
@@ -81,9 +81,9 @@ struct BlockMultigrid::Level {
     }
     inverse.resize(inverse_first.back());
     inverse_reversed.resize(inverse_first.back());
-    const int n = num_nodes(), chunks = std::max(1, std::min(threads, 2));
-    run_chunks(chunks, [&](int c) {
-      for (int i = n * c / chunks, end = n * (c + 1) / chunks; i < end; ++i) {
+    const int n = num_nodes();
+    owner.run_halves([&](int c) {
+      for (int i = n * c / 2, end = n * (c + 1) / 2; i < end; ++i) {
         if (node_first[i + 1] - node_first[i] == 2) invert_node<6>(i);  // a position and its 𝐇
         else invert_node<Eigen::Dynamic>(i);
       }
@@ -113,7 +113,18 @@ struct BlockMultigrid::Level {
   }
 };
 
-BlockMultigrid::BlockMultigrid(MultigridNodes nodes, Options options) : nodes_(std::move(nodes)), options_(options) {}
+BlockMultigrid::BlockMultigrid(MultigridNodes nodes, Options options) : nodes_(std::move(nodes)), options_(options) {
+  if (options_.threads > 1) team_ = std::make_unique<ThreadTeam>();
+}
+
+void BlockMultigrid::run_halves(const std::function<void(int half)>& work) const {
+  if (team_) {
+    team_->run(work);
+  } else {
+    work(0);
+    work(1);
+  }
+}
 BlockMultigrid::~BlockMultigrid() = default;
 
 int BlockMultigrid::level_blocks(int l) const { return levels_[l]->num_blocks(); }
@@ -381,7 +392,9 @@ void BlockMultigrid::build(const BlockMatrix& a) {
   }
   levels_.push_back(std::move(fine));
 
-  while (static_cast<int>(levels_.size()) < options_.max_levels && levels_.back()->num_blocks() > options_.coarsest_blocks) {
+  const int coarsest_size = std::clamp(levels_.front()->num_blocks() / 30, std::min(options_.coarsest_blocks_floor, options_.coarsest_blocks),
+                                  options_.coarsest_blocks);
+  while (static_cast<int>(levels_.size()) < options_.max_levels && levels_.back()->num_blocks() > coarsest_size) {
     Level& f = *levels_.back();
     int aggregates = 0;
     Graph graph;
@@ -463,7 +476,7 @@ void BlockMultigrid::build(const BlockMatrix& a) {
     galerkin_product(f.a, f.prolongation, f.restriction, c->num_blocks(), options_.threads, c->a);
     levels_.push_back(std::move(c));
   }
-  for (std::size_t l = 0; l + 1 < levels_.size(); ++l) levels_[l]->invert_nodes(options_.threads);
+  for (std::size_t l = 0; l + 1 < levels_.size(); ++l) levels_[l]->invert_nodes(*this);
   for (auto& level : levels_) {
     const std::size_t n = 3 * static_cast<std::size_t>(level->num_blocks());
     level->x.assign(n, 0.0), level->b.assign(n, 0.0), level->residual.assign(n, 0.0);
@@ -486,9 +499,8 @@ void BlockMultigrid::set_rotation(const std::vector<Eigen::Matrix3d>& rotation) 
 
 void BlockMultigrid::refresh_fine(const BlockMatrix& a) {
   FloatBlockMatrix& fine = levels_.front()->a;  // sized by build(), same pattern
-  const int chunks = std::max(1, std::min(options_.threads, 2));
-  run_chunks(chunks, [&](int c) { fine.copy_values(a, c, chunks); });
-  if (levels_.size() > 1) levels_.front()->invert_nodes(options_.threads);
+  run_halves([&](int c) { fine.copy_values(a, c, 2); });
+  if (levels_.size() > 1) levels_.front()->invert_nodes(*this);
 }
 
 namespace {
@@ -569,14 +581,14 @@ void BlockMultigrid::smooth(Level& level, const double* b, double* x, bool forwa
     return;
   }
   if (!forward) sweep_list(level.separator, level.node_residual[0].data());
-  run_chunks(2, [&](int c) { sweep_list(level.part[c], level.node_residual[c].data()); });
+  run_halves([&](int c) { sweep_list(level.part[c], level.node_residual[c].data()); });
   if (forward) sweep_list(level.separator, level.node_residual[0].data());
 }
 
 void BlockMultigrid::residual(const Level& level, const double* b, const double* x, double* out) const {
   const int n = level.num_blocks();
   if (level.part[0].empty()) level.a.residual_rows(0, n, b, x, out);
-  else run_chunks(2, [&](int c) { c == 0 ? level.a.residual_rows(0, n / 2, b, x, out) : level.a.residual_rows(n / 2, n, b, x, out); });
+  else run_halves([&](int c) { c == 0 ? level.a.residual_rows(0, n / 2, b, x, out) : level.a.residual_rows(n / 2, n, b, x, out); });
 }
 
 void BlockMultigrid::cycle(std::size_t l, const double* b, double* x) {

@@ -26,10 +26,12 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
 
+#include "engine/core/thread_team.h"
 #include "engine/solvers/block_matrix.h"
 #include "engine/solvers/umfpack_lu.h"
 
@@ -54,7 +56,14 @@ class BlockMultigrid {
     // fall (15.6 instead of 21.4), and with them GMRES's own products and orthogonalisation:
     // solve 0.67–0.79 against 0.76–0.83 s per step; 4 is slower again (12.6 iterations, 101 sweeps).
     int smoothing_steps = 3;
-    int coarsest_blocks = 1500;   // stop coarsening at this size (factored directly)
+    // Coarsening stops at a level of at most max(coarsest_blocks_floor, finest / 30) blocks,
+    // and at most coarsest_blocks; that level is factored directly. Its triangular solves, once
+    // per cycle, should cost little against a fine sweep: on the Fig. 1 sheet (6720 blocks) a
+    // coarsest level of 1138 blocks took 8% of the step, and stopping at 190 made the solve
+    // 10% faster at the same iterations. On Fig. 7 (46k blocks) the coarsest of 800 blocks
+    // is cheap, and one more level costs iterations (17.8 instead of 16.4 per step).
+    int coarsest_blocks = 1500;
+    int coarsest_blocks_floor = 250;
     int max_levels = 12;
     int threads = 1;              // 1 or 2: sweeps and products split in two decoupled halves
   };
@@ -84,6 +93,9 @@ class BlockMultigrid {
   int level_blocks(int l) const;
   /// The finest level's matrix: the last build's or refresh's, rounded to float.
   const FloatBlockMatrix& fine_matrix() const;
+  /// Runs work(0) and work(1): at once, on the caller and the multigrid's helper thread, if
+  /// the options give two threads; else one after the other.
+  void run_halves(const std::function<void(int half)>& work) const;
 
  private:
   struct Level;
@@ -95,6 +107,7 @@ class BlockMultigrid {
   MultigridNodes nodes_;
   Options options_;
   std::vector<std::unique_ptr<Level>> levels_;
+  std::unique_ptr<ThreadTeam> team_;  // with two threads: kept for the solves' many short steps
   UmfpackLu coarsest_;
   std::vector<double> rotation_;  // 9 per fine block (row-major), or empty
 };

@@ -34,7 +34,7 @@ bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int 
   auto product = [this](const auto& a, const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
     const int n = a.size();
     if (options_.multigrid.threads > 1)
-      run_chunks(2, [&](int c) { c == 0 ? a.multiply_rows(0, n / 2, v.data(), out.data()) : a.multiply_rows(n / 2, n, v.data(), out.data()); });
+      multigrid_.run_halves([&](int c) { c == 0 ? a.multiply_rows(0, n / 2, v.data(), out.data()) : a.multiply_rows(n / 2, n, v.data(), out.data()); });
     else
       a.multiply(v.data(), out.data());
   };
@@ -59,8 +59,7 @@ bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int 
 MultigridReport MultigridSolver::solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   if (copy_.size() == 0) copy_ = BlockMatrix::from_scalar(a, source_);
   else {
-    const int chunks = std::max(1, std::min(options_.multigrid.threads, 2));
-    run_chunks(chunks, [&](int c) { copy_.gather(a.valuePtr(), source_, c, chunks); });
+    multigrid_.run_halves([&](int c) { copy_.gather(a.valuePtr(), source_, c, 2); });
   }
   return solve(copy_, b, x);
 }
