@@ -167,6 +167,7 @@ void BM_WillmoreAssemble(benchmark::State& state, bench::SeedSize size, int thre
   evaluate_knot_geometry(w.flow.basis, w.mesh.positions, geometry);
   for (auto _ : state) w.stepper.assemble(geometry, w.mesh.positions, 1e-4);
 }
+BENCHMARK_CAPTURE(BM_WillmoreAssemble, fig1, bench::kFig1, 1)->Unit(benchmark::kMillisecond)->Iterations(40);
 BENCHMARK_CAPTURE(BM_WillmoreAssemble, fig7, bench::kFig7, 1)->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK_CAPTURE(BM_WillmoreAssemble, fig7_2threads, bench::kFig7, 2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 

@@ -3,7 +3,8 @@
 // assembly) on the cores a job is given (FlowContext::threads). Chunk 0 runs
 // on the calling thread and the others on threads of their own, started per call: a step does
 // milliseconds of work per chunk, so starting a thread (tens of microseconds) is cheap beside
-// it, and no pool outlives the call.
+// it, and no pool outlives the call. Loops of many shorter steps (a multigrid cycle's sweeps)
+// keep a helper thread instead (thread_team.h).
 
 #include <functional>
 

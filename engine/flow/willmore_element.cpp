@@ -58,11 +58,16 @@ void sum_knots(int n, int width, int knots, const double* rows, const WillmoreKn
         c5 += splat(k.nn[5]) * c;
       }
       const Lanes* sums[8] = {&mass, &stiffness, &c0, &c1, &c2, &c3, &c4, &c5};
-      for (int t = 0; t < 4; ++t) {
-        const int b = j + t;
-        if (b < a || b >= n) continue;
-        const std::size_t ab = row_start + static_cast<std::size_t>(b - a);
-        for (int s = 0; s < 8; ++s) upper[s * packed + ab] = (*sums[s])[t];
+      if (j >= a && j + 4 <= n) {  // all four lanes in this row: one store per matrix
+        const std::size_t ab = row_start + static_cast<std::size_t>(j - a);
+        for (int s = 0; s < 8; ++s) std::memcpy(upper + s * packed + ab, sums[s], sizeof(Lanes));
+      } else {
+        for (int t = 0; t < 4; ++t) {
+          const int b = j + t;
+          if (b < a || b >= n) continue;
+          const std::size_t ab = row_start + static_cast<std::size_t>(b - a);
+          for (int s = 0; s < 8; ++s) upper[s * packed + ab] = (*sums[s])[t];
+        }
       }
     }
     row_start += static_cast<std::size_t>(n - a);
@@ -84,8 +89,10 @@ void sum_knots(int n, int width, int knots, const double* rows, const WillmoreKn
         d[7] += f1 * w2;
         d[8] += f2 * w2;
       }
-      for (int t = 0; t < 4 && j + t < n; ++t)
-        for (int rc = 0; rc < 9; ++rc) transport[rc * stride + static_cast<std::size_t>(a) * n + j + t] = d[rc][t];
+      // Four lanes at once: past the row's end they land on the next row's first entries,
+      // written after this one, or on the padding after the last row (reset()).
+      for (int rc = 0; rc < 9; ++rc)
+        std::memcpy(transport + rc * stride + static_cast<std::size_t>(a) * n + j, &d[rc], sizeof(Lanes));
     }
   }
 }

@@ -6,7 +6,6 @@
 #include <cstdio>
 
 #include "engine/core/errors.h"
-#include "engine/core/parallel.h"
 
 namespace subflow {
 namespace {
