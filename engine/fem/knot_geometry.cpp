@@ -22,15 +22,24 @@ double mean_curvature(const Eigen::Vector3d& xs, const Eigen::Vector3d& xt, cons
 namespace {
 
 void evaluate_elements(const BasisTable& table, const Points& X, int first, int last, std::vector<KnotGeometry>& out) {
+  // The element's control points, gathered once per element by coordinate (X is stored by
+  // columns, so a row is three strided loads): each knot's six sums are then dot products of
+  // contiguous arrays.
+  std::vector<double> coordinates;
   for (int e = first; e < last; ++e) {
     const int n = table.support_size(e);
     const int* support = table.element_support(e);
+    coordinates.resize(3 * static_cast<std::size_t>(n));
+    for (int c = 0; c < 3; ++c)
+      for (int a = 0; a < n; ++a) coordinates[static_cast<std::size_t>(c) * n + a] = X(support[a], c);
+    const double *px = coordinates.data(), *py = px + n, *pz = py + n;
     for (int q = table.knot_first[e]; q < table.knot_first[e + 1]; ++q) {
       Eigen::Vector3d d[kNumDerivatives];
       for (int k = 0; k < kNumDerivatives; ++k) {
-        d[k].setZero();
         const double* b = table.basis(q, e, k);
-        for (int a = 0; a < n; ++a) d[k] += b[a] * X.row(support[a]).transpose();
+        double sx = 0, sy = 0, sz = 0;
+        for (int a = 0; a < n; ++a) sx += b[a] * px[a], sy += b[a] * py[a], sz += b[a] * pz[a];
+        d[k] = Eigen::Vector3d(sx, sy, sz);
       }
       KnotGeometry& G = out[q];
       G.x = d[kValue];
