@@ -229,7 +229,8 @@ SolveReport WillmoreStepper::solve(Points& X) {
   // Starting guess: the quadratic extrapolation of the last three solutions (linear after two),
   // which leaves a residual of third order in the step instead of first. Multigrid iterations
   // cut the residual about 2x each, so this saves a few per step (Fig. 1 sheet: 8.2 instead of
-  // 9.95 with the linear guess, Fig. 6: 14.2 instead of 17.9).
+  // 9.95 with the linear guess, the earlier square Fig. 6 sheet: 14.2 instead of 17.9; with two
+  // smoothing sweeps each way).
   if (older_.size() == solution_.size() && previous_.size() == solution_.size() && solution_.size() > 0) {
     guess_.noalias() = 3 * solution_ - 3 * previous_ + older_;
     older_.swap(previous_);

@@ -32,7 +32,7 @@
 // the last step, saves a third of the assembly but is unstable: tangential control-point
 // motion feeds back into the discrete H at a rate of order τ/h⁴.) Systems from a few thousand
 // unknowns on, and any whose LU factors would exceed the solver's memory limit (the seed's
-// Fig. 7 size: 13 GB), are solved by multigrid-preconditioned GMRES instead
+// 43k-vertex sheet of twice Fig. 7's patches: 13 GB), are solved by multigrid-preconditioned GMRES instead
 // (multigrid_solver.h), faster from about 4000 unknowns on.
 
 #include <Eigen/SparseCore>
@@ -88,7 +88,8 @@ class WillmoreStepper {
  public:
   /// Measured on bent hybrid sheets, τ = 1e-4, per step after the first two: LU is faster at
   /// 2.2k unknowns (15 against 27 ms), multigrid from 5k (28 against 55 ms; 74 against 278 ms
-  /// at 11.6k; 71 against 96 ms on the seed's Fig. 1 sheet, 151 against 313 ms on Fig. 6).
+  /// at 11.6k; 71 against 96 ms on the seed's Fig. 1 sheet, 151 against 313 ms on the earlier square Fig. 6 sheet;
+  /// the multigrid has since become faster still).
   static constexpr int kMultigridFromUnknowns = 4000;
 
   WillmoreStepper(const BasisTable& table, const WillmorePattern& pattern, StaleLuOptions solver = {});

@@ -8,8 +8,8 @@
 // Row b holds its scalar blocks first, then its full blocks (column by column, nine values).
 // A product loads each column as four lanes, the fourth the next stored value, which it never
 // sums into the result: padding the columns to four would cost a quarter more bytes in the
-// sweeps and products, which are bound by memory (on the Fig. 7 system, 80 instead of 100 MB
-// of float values per sweep).
+// sweeps and products, which are bound by memory (on the 43k-vertex sheet of twice Fig. 7's
+// patches, 80 instead of 100 MB of float values per sweep).
 // Values are double for the system itself, float for the multigrid's levels (a preconditioner
 // needs no more, and its sweeps read half the bytes).
 
@@ -105,7 +105,7 @@ class BasicBlockMatrix {
 
   /// The same, reading the row from its end: a sweep over rows in descending order then reads
   /// memory in one descending stream, which the hardware prefetchers follow (rows read forward
-  /// in descending order are 4x slower on the Fig. 7 system).
+  /// in descending order were 4x slower on the 43k-vertex benchmark sheet).
   [[gnu::always_inline]] void row_product_descending(int b, const double* x, double out[3]) const {
     const T* v = values_.data() + (b + 1 < size() ? value_first_[b + 1] : values_.size());
     Lanes s[2] = {};

@@ -16,9 +16,10 @@ namespace subflow {
 namespace {
 
 constexpr double kJacobiWeight = 2.0 / 3.0;  // damping of the prolongation's smoothing step
-// Damping of the Gauss–Seidel corrections. Measured (GMRES iterations from a cold start to
-// 1e-10, Fig. 7 / Fig. 6 / Fig. 1 sizes): 0.5: 47 / – / –; 0.6: 40 / 35 / 23; 0.7: 35 / 31 / 20;
-// 0.8: 32 / 28 / 19; 1.0 (undamped): 65–71 / 32 / 19.
+// Damping of the Gauss–Seidel corrections. Measured with two sweeps each way (GMRES iterations
+// from a cold start to 1e-10, on the 43k-vertex sheet / the earlier square Fig. 6 sheet /
+// Fig. 1): 0.5: 47 / – / –; 0.6: 40 / 35 / 23; 0.7: 35 / 31 / 20; 0.8: 32 / 28 / 19;
+// 1.0 (undamped): 65–71 / 32 / 19.
 constexpr double kSmoothingWeight = 0.8;
 
 /// A sparse matrix by rows with scalar weights (the transfers between levels).
@@ -58,7 +59,7 @@ struct BlockMultigrid::Level {
   // Per node, its block's inverse (row-major, (3m)², rounded to float: a preconditioner needs
   // no more, and the sweeps read half the bytes), and the same with the nodes in reverse order
   // (node i at total − inverse_first[i + 1]) for the backward sweeps. Read in descending
-  // order, the one array made backward sweeps of the Fig. 7 sheet 1.5x slower than forward
+  // order, the one array made backward sweeps on the 43k-vertex sheet 1.5x slower than forward
   // ones (8.5 against 5.6 ms on two threads); with the copy, both take the same time.
   std::vector<float> inverse, inverse_reversed;
   std::vector<std::size_t> inverse_first;
@@ -349,7 +350,7 @@ bool split_in_two(LevelT& level, const std::vector<int>& order) {
 }
 
 /// Splits at the middle of the node numbering if that gives a small separator (a numbering
-/// with locality, kept because Gauss–Seidel in it converges best: on the Fig. 6 sheet 23
+/// with locality, kept because Gauss–Seidel in it converges best: on the earlier, square Fig. 6 sheet 23
 /// iterations per step against 35 for the breadth-first split), else at the middle of a
 /// breadth-first order (the Fig. 1 strip, numbered across its width).
 template <class LevelT>

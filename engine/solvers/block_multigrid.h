@@ -1,7 +1,7 @@
 #pragma once
 // Aggregation multigrid for the Willmore block system (one V-cycle as the preconditioner of
 // GMRES, multigrid_solver.h): the solver of the larger systems, and of those whose LU factors
-// no longer fit (at the seed's Fig. 7 size they take 13 GB and 4 minutes).
+// no longer fit (on a 43k-vertex sheet, twice the seed's Fig. 7, they take 13 GB and 4 minutes).
 //
 // Unknowns are grouped by node (a control vertex: its position block and its 𝐇 blocks).
 // - Coarsening: nodes are aggregated greedily over the mesh edges (a free node whose
@@ -52,7 +52,7 @@ class BlockMultigrid {
  public:
   struct Options {
     // Gauss–Seidel sweeps before and after the coarse correction. 3 rather than 2: the fine
-    // sweeps a step needs grow a little (Fig. 7 sheet: 94 instead of 86), but the iterations
+    // sweeps a step needs grow a little (43k-vertex sheet: 94 instead of 86), but the iterations
     // fall (15.6 instead of 21.4), and with them GMRES's own products and orthogonalisation:
     // solve 0.67–0.79 against 0.76–0.83 s per step; 4 is slower again (12.6 iterations, 101 sweeps).
     int smoothing_steps = 3;

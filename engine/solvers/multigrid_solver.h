@@ -9,10 +9,11 @@
 // hierarchy and finishing at the rate a fresh one showed, it rebuilds and goes on from there.
 // The kept levels are corrected through the normals' rotations since the build
 // (set_rotation): without that, one-step-old coarse levels needed 100–185 iterations instead
-// of 28 in the first steps of the Fig. 7 sheet; with it, no step of the benchmark rebuilds.
+// of 28 in the first steps of the 43k-vertex benchmark sheet (twice Fig. 7's patches); with it,
+// no step of the benchmark rebuilds.
 // GMRES builds its space with the finest level's float copy of the matrix (half the bytes
 // of the double one) and tests the tolerance on the double residual at each cycle's start:
-// on the Fig. 7 sheet the iterations per step stay at 21.2–21.4.
+// on that sheet the iterations per step went only from 21.2 to 21.4.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <vector>

@@ -67,11 +67,11 @@ void UmfpackLu::analyze(const Matrix& a) {
   nonzeros_ = a.nonZeros();
   const SuiteSparse_long n = a.rows();
   // The CSR arrays of A are the CSC arrays of Aᵀ; 64-bit copies of the pattern for UMFPACK's
-  // long interface, whose workspace is not limited to 2^31 entries (the Fig. 7 size needs it).
+  // long interface, whose workspace is not limited to 2^31 entries (a 43k-vertex sheet needs it).
   outer_.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1);
   inner_.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
   // Large systems: UMFPACK compares its orderings (AMD, METIS, nested dissection) by their fill
-  // and keeps the best. On the Fig. 7 Willmore system (255k unknowns) AMD's factors would need
+  // and keeps the best. On the Willmore system of a 43k-vertex sheet (255k unknowns) AMD's factors would need
   // ~55 GB, METIS's 13 GB; on small ones AMD is best and the comparison is not worth its time.
   control_[UMFPACK_ORDERING] = n > kCompareOrderingsAbove ? UMFPACK_ORDERING_BEST : UMFPACK_ORDERING_AMD;
   double info[UMFPACK_INFO];

@@ -42,7 +42,7 @@ class UmfpackLu {
   void solve(const double* b, double* x) const;
 
   /// Default factor limit: 8 GB of estimate, so that the two workers of a 24 GB machine fit
-  /// even at the limit. (The seed's Fig. 7 Willmore system, 255k unknowns, is estimated at 28 GB.)
+  /// even at the limit. (The Willmore system of a 43k-vertex sheet, 255k unknowns, is estimated at 28 GB.)
   static constexpr double kMaxFactorBytes = 8e9;
   /// Systems with more unknowns than this are ordered by the best of UMFPACK's orderings.
   static constexpr long kCompareOrderingsAbove = 50000;
