@@ -130,7 +130,6 @@ WillmoreStepper::WillmoreStepper(const BasisTable& table, const WillmorePattern&
     : table_(table),
       pattern_(pattern),
       system_(pattern.blocks),
-      A_(pattern.matrix),
       rhs_(3 * pattern.num_blocks),
       solver_(solver) {
   block_vertex_.assign(pattern.num_blocks, -1);
@@ -269,7 +268,7 @@ SolveReport WillmoreStepper::solve_by_lu(Points& X) {
   SolveReport report;
   StaleLuReport lu;
   try {
-    system_.scatter(pattern_.block_source, A_);
+    update_scalar_form();
     lu = solver_.solve(A_, rhs_, solution_);
   } catch (const CapacityError& e) {
     if (solver_choice_ == WillmoreSolver::DirectLu || multigrid_failed_)
@@ -287,7 +286,7 @@ SolveReport WillmoreStepper::solve_by_lu(Points& X) {
     // them. Kept for the rest of the run (assemble() adds it again).
     shifted_ = true;
     add_diagonal_shift();
-    system_.scatter(pattern_.block_source, A_);
+    update_scalar_form();
     lu = solver_.solve(A_, rhs_, solution_);
   }
   if (lu.factorized) factored_normal_ = normal_;
@@ -295,6 +294,11 @@ SolveReport WillmoreStepper::solve_by_lu(Points& X) {
   report.residual = lu.residual;
   write_positions(X);
   return report;
+}
+
+void WillmoreStepper::update_scalar_form() const {
+  if (A_.nonZeros() == 0) A_ = pattern_.matrix;
+  system_.scatter(pattern_.block_source, A_);
 }
 
 void WillmoreStepper::write_positions(Points& X) const {

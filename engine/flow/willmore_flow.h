@@ -104,7 +104,7 @@ class WillmoreStepper {
 
   /// The assembled block system (for benchmarks and tests of the solver), in scalar form.
   const Eigen::SparseMatrix<double, Eigen::RowMajor>& matrix() const {
-    system_.scatter(pattern_.block_source, A_);
+    update_scalar_form();
     return A_;
   }
   const Eigen::VectorXd& rhs() const { return rhs_; }
@@ -133,13 +133,16 @@ class WillmoreStepper {
   void start_multigrid();
   SolveReport solve_by_multigrid(Points& X);
   SolveReport solve_by_lu(Points& X);
+  /// A_ from system_, A_ first made (the pattern's copy) on first use: a multigrid run never
+  /// needs it (255k unknowns: 240 MB).
+  void update_scalar_form() const;
   /// Copies the solution's positions into X. \throws NumericalError if it is not finite.
   void write_positions(Points& X) const;
   static constexpr double kSingularShift = 1e-10;  // relative to the largest diagonal entry
 
   const WillmorePattern& pattern_;
   BlockMatrix system_;  // assembled here; the multigrid solves it as it is
-  mutable Eigen::SparseMatrix<double, Eigen::RowMajor> A_;  // its scalar form, for LU (and matrix())
+  mutable Eigen::SparseMatrix<double, Eigen::RowMajor> A_;  // its scalar form, for LU (and matrix()), made on first use
   bool shifted_ = false;
   double shift_ = 0;
   std::vector<std::size_t> diagonal_;  // value indices of system_'s diagonal blocks (multiples of I3)
