@@ -75,13 +75,15 @@ struct BlockMultigrid::Level {
 
   /// The inverses of the nodes' diagonal blocks, the nodes split in halves over `owner`'s threads.
   void invert_nodes(const BlockMultigrid& owner) {
-    inverse_first.assign(1, 0);
-    for (int i = 0; i < num_nodes(); ++i) {
-      const int m = 3 * (node_first[i + 1] - node_first[i]);
-      inverse_first.push_back(inverse_first.back() + static_cast<std::size_t>(m) * m);
+    if (inverse_first.size() != static_cast<std::size_t>(num_nodes()) + 1) {  // the layout, once per build
+      inverse_first.assign(1, 0);
+      for (int i = 0; i < num_nodes(); ++i) {
+        const int m = 3 * (node_first[i + 1] - node_first[i]);
+        inverse_first.push_back(inverse_first.back() + static_cast<std::size_t>(m) * m);
+      }
+      inverse.resize(inverse_first.back());
+      inverse_reversed.resize(inverse_first.back());
     }
-    inverse.resize(inverse_first.back());
-    inverse_reversed.resize(inverse_first.back());
     const int n = num_nodes();
     owner.run_halves([&](int c) {
       for (int i = n * c / 2, end = n * (c + 1) / 2; i < end; ++i) {
