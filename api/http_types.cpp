@@ -51,7 +51,7 @@ Response problem_response(const Problem& problem) {
   Response r;
   r.status = problem.status;
   r.set_header("Content-Type", "application/problem+json");
-  r.body = problem.to_json().dump();
+  r.body = problem.to_json().dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   return r;
 }
 

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/io/obj.h"
 #include "engine/mesh/build_topology.h"
 
@@ -401,10 +402,11 @@ class DomBuilder final : public nlohmann::json_sax<json> {
       // Wherever it stands, even as a coordinate: it is not an I-JSON number (RFC 7493 §2.2),
       // and JSON Schema validators refuse it as well (ajv: not a number), so it is a schema
       // violation, not geometry.
-      const std::string shown = token.size() > 40 ? token.substr(0, 37) + "..." : token;
+      const std::string shown = quote_excerpt(token, 40);
       problem = invalid_job(value_pointer(), "the number " + shown + " is too large for a double");
     } else {
-      problem = malformed_json("the body is not valid JSON (byte " + std::to_string(position) + "): " + message);
+      // The message quotes the bytes last read, which may be anything the client sent.
+      problem = malformed_json("the body is not valid JSON (byte " + std::to_string(position) + "): " + quote_excerpt(message, 200));
     }
     return false;
   }

@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "engine/core/text.h"
+
 namespace subflow {
 namespace {
 
@@ -18,8 +20,10 @@ Problem make(int status, std::string_view slug, std::string title, std::string d
 }  // namespace
 
 nlohmann::json Problem::to_json() const {
-  nlohmann::json j = {{"type", type}, {"title", title}, {"status", status}, {"detail", detail}};
-  if (!pointer.empty()) j["pointer"] = pointer;
+  // A detail may quote what a client sent (a path, a header, a JSON parser's "last read"
+  // bytes): escape_bytes keeps it valid UTF-8, so serialising the problem cannot fail.
+  nlohmann::json j = {{"type", escape_bytes(type)}, {"title", escape_bytes(title)}, {"status", status}, {"detail", escape_bytes(detail)}};
+  if (!pointer.empty()) j["pointer"] = escape_bytes(pointer);
   return j;
 }
 

@@ -7,6 +7,7 @@
 
 #include "api/job_runner.h"
 #include "api/static_site.h"
+#include "engine/core/text.h"
 #include "engine/flow/metrics_csv.h"
 #include "engine/io/gltf.h"
 
@@ -30,8 +31,8 @@ Response invalid_query(const std::string& parameter, const std::string& detail) 
   Problem p = make_problem(400, "invalid-query", "Invalid query parameter", detail);
   Response r = problem_response(p);
   json body = p.to_json();
-  body["parameter"] = parameter;
-  r.body = body.dump();
+  body["parameter"] = escape_bytes(parameter);
+  r.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
   return r;
 }
 

@@ -200,13 +200,27 @@ class Session : public std::enable_shared_from_this<Session> {
     }
     // Health probes are answered here, on the session's own executor: they are cheap and must
     // not queue behind slow handlers (large submissions, deep renders) on the shared pool.
-    if (r.path == "/healthz" || r.path == "/readyz") return on_response(server_.api.handle(r));
+    if (r.path == "/healthz" || r.path == "/readyz") return on_response(handle_guarded(r));
     stream_.expires_never();  // the handler may take a while (parsing, rendering)
     asio::post(server_.handlers, [self = shared_from_this(), r = std::move(r)] {
-      Response response = self->server_.api.handle(r);
+      Response response = self->handle_guarded(r);
       asio::post(self->stream_.get_executor(),
                  [self, response = std::move(response)]() mutable { self->on_response(std::move(response)); });
     });
+  }
+
+  /// The session boundary: nothing a request provokes may escape into the thread pools (an
+  /// exception there ends the process, and every job with it). ApiService::handle promises not
+  /// to throw; this holds even if a bug breaks that promise.
+  Response handle_guarded(const Request& r) {
+    try {
+      return server_.api.handle(r);
+    } catch (const std::exception& e) {
+      log_event(LogLevel::Error, "request handler threw", {{"request_id", request_id_}, {"error", e.what()}});
+    } catch (...) {
+      log_event(LogLevel::Error, "request handler threw", {{"request_id", request_id_}});
+    }
+    return problem_response(make_problem(500, "internal-error", "Internal error", "the request could not be handled"));
   }
 
   void on_response(Response r) {
@@ -504,7 +518,21 @@ unsigned short HttpServer::start() {
   s.started = true;
   s.do_accept();
   s.schedule_sweep();
-  for (std::size_t i = 0; i < s.config.io_threads; ++i) s.io_threads.emplace_back([&s] { s.ioc.run(); });
+  for (std::size_t i = 0; i < s.config.io_threads; ++i)
+    s.io_threads.emplace_back([&s] {
+      // An exception out of a completion handler leaves run(); log it and go on serving
+      // rather than let it end the process with every queued job and result.
+      for (;;) {
+        try {
+          s.ioc.run();
+          return;
+        } catch (const std::exception& e) {
+          log_event(LogLevel::Error, "I/O handler threw", {{"error", e.what()}});
+        } catch (...) {
+          log_event(LogLevel::Error, "I/O handler threw");
+        }
+      }
+    });
   for (std::size_t i = 0; i < s.config.workers; ++i) s.workers.emplace_back([&s, i] { s.worker_loop(i); });
   const std::string url = "http://" + (address.is_v6() ? "[" + s.config.host + "]" : s.config.host) + ":" + std::to_string(s.bound_port);
   log_event(LogLevel::Info, "listening on " + url,

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "api/job_registry.h"
+#include "engine/core/text.h"
 
 namespace subflow {
 namespace {
@@ -42,12 +43,17 @@ void log_event(LogLevel level, std::string_view message, const nlohmann::json& f
   if (json_format) {
     nlohmann::json line = {{"time", format_timestamp(std::chrono::system_clock::now())},
                            {"level", spdlog::level::to_string_view(lv).data()},
-                           {"msg", message}};
+                           {"msg", escape_bytes(message, true)}};
     for (const auto& [k, v] : fields.items()) line[k] = v;
     l->log(lv, "{}", line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   } else {
     std::string text(message);
-    for (const auto& [k, v] : fields.items()) text += " " + k + "=" + (v.is_string() ? v.get<std::string>() : v.dump());
+    // Values may carry a client's bytes (a target, a request id): escaped, a newline or an
+    // invalid byte cannot forge or break a log line.
+    for (const auto& [k, v] : fields.items())
+      text += " " + k + "=" +
+              (v.is_string() ? escape_bytes(v.get_ref<const std::string&>(), true)
+                             : v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
     l->log(lv, "{}", text);
   }
 }

@@ -214,5 +214,34 @@ TEST(Routes, OperationsEndpoints) {
   EXPECT_EQ(s.call("GET", "/").header("Content-Type"), "text/html; charset=utf-8");
 }
 
+
+// Issue 14, reproducer 1: a byte that is not UTF-8 where the JSON parser reports it was echoed
+// into the problem's detail, serialising it threw, and the throw ended the process. Every such
+// request must get a parseable problem that names the byte instead.
+TEST(Routes, BytesThatAreNotUtf8AreEscapedInProblemsNotThrown) {
+  Service s;
+  const std::string utf16 = std::string("\xff\xfe{\0\"\0m\0\"\0:\0{\0}\0}\0", 20);  // a UTF-16LE body with BOM
+  for (const std::string& body : {std::string("{\"name\":\"\xff\"}"), std::string("{\"name\":1}\xc3\xa9"),
+                                  std::string("\xc3\xa9"), std::string("{\"n\xc0\xafme\":2}"), utf16}) {
+    const Response r = s.call("POST", "/v1/jobs", body);
+    EXPECT_EQ(r.status, 400) << r.body;
+    ASSERT_NO_THROW((void)json::parse(r.body)) << r.body;
+    EXPECT_EQ(body_of(r).at("type"), "https://subflow.dev/problems/malformed-json") << r.body;
+  }
+  const Response bad = s.call("POST", "/v1/jobs", "{\"name\":\"\xff\"}");
+  EXPECT_NE(body_of(bad).at("detail").get<std::string>().find("\\xFF"), std::string::npos) << bad.body;
+
+  // The same bytes in a path, a query value, a query name and a header that is echoed.
+  for (const std::string& target : {"/%ff", "/v1/jobs/%ff%fe", "/v1/jobs?state=%ff", "/v1/jobs?limit=%c3"}) {
+    const Response r = s.call("GET", target);
+    EXPECT_GE(r.status, 400) << target;
+    EXPECT_LT(r.status, 500) << target << ": " << r.body;
+    ASSERT_NO_THROW((void)json::parse(r.body)) << target << ": " << r.body;
+  }
+  const Response media = s.call("POST", "/v1/jobs", kQuad, {{"content-type", "text/\xff"}});
+  EXPECT_EQ(media.status, 415);
+  EXPECT_NO_THROW((void)json::parse(media.body)) << media.body;
+}
+
 }  // namespace
 }  // namespace subflow

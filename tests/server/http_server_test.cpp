@@ -422,6 +422,46 @@ TEST_F(ServerTest, BadRequestsGetProblemsAndTheServerKeepsServing) {
   EXPECT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
 }
 
+/// Writes `bytes` as they are on a fresh connection and returns what came back (until the
+/// server closes or 5 s pass).
+std::string raw_exchange(unsigned short port, const std::string& bytes) {
+  asio::io_context ioc;
+  tcp::socket socket(ioc);
+  socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+  timeval tv{5, 0};
+  setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  asio::write(socket, asio::buffer(bytes));
+  socket.shutdown(tcp::socket::shutdown_send);
+  std::string out;
+  char buf[4096];
+  for (;;) {
+    beast::error_code ec;
+    const std::size_t n = socket.read_some(asio::buffer(buf), ec);
+    out.append(buf, n);
+    if (ec) break;
+  }
+  return out;
+}
+
+// Issue 14, reproducer 1 over the wire: one request with a non-UTF-8 byte used to abort the
+// whole process. Each is answered with a problem, and the server keeps serving.
+TEST_F(ServerTest, BytesThatAreNotUtf8GetProblemsAndTheServerStaysUp) {
+  auto post = [](const std::string& body) {
+    return "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
+           std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body;
+  };
+  for (const std::string& body : {std::string("{\"name\":\"\xff\"}"), std::string("\xc3\xa9"),
+                                  std::string("\xff\xfe{\0\"\0}\0", 8)}) {
+    const std::string answer = raw_exchange(port_, post(body));
+    EXPECT_EQ(answer.rfind("HTTP/1.1 400", 0), 0u) << answer;
+    EXPECT_NE(answer.find("malformed-json"), std::string::npos) << answer;
+    expect_serving();
+  }
+  const std::string path = raw_exchange(port_, "GET /%ff HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(path.rfind("HTTP/1.1 404", 0), 0u) << path;
+  expect_serving();
+}
+
 TEST_F(ServerTest, OperationsAndDocuments) {
   EXPECT_EQ(get("/healthz").json_body().at("status"), "ok");
   EXPECT_EQ(get("/readyz").status, 200);
