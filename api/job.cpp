@@ -94,22 +94,17 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-/// `v` must be an object whose members all appear in job_object_fields().at(pattern).
-void check_object(const json& v, const std::string& pointer, const std::string& pattern) {
-  if (!v.is_object()) invalid(pointer, "must be an object, got " + got(v));
-  const std::vector<std::string>& allowed = job_object_fields().at(pattern);
-  for (const auto& [key, value] : v.items()) {
-    if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
-    std::string detail = "unknown field " + in_quotes(key) + (pointer.empty() ? " at the top level" : " in " + pointer);
-    std::string best;
-    std::size_t best_distance = 3;  // suggest only near misses (typos)
-    for (const std::string& name : allowed)
-      if (const std::size_t d = edit_distance(key, name); d < best_distance) best = name, best_distance = d;
-    if (!best.empty()) detail += "; did you mean " + in_quotes(best) + "?";
-    detail += " (accepted:";
-    for (std::size_t i = 0; i < allowed.size(); ++i) detail += (i ? ", " : " ") + allowed[i];
-    invalid(child(pointer, key), detail + ")");
-  }
+/// The detail for an unknown member `key` of the object at `pointer` ("did you mean" for typos).
+std::string unknown_field_detail(const std::string& key, const std::string& pointer, const std::vector<std::string>& allowed) {
+  std::string detail = "unknown field " + in_quotes(key) + (pointer.empty() ? " at the top level" : " in " + pointer);
+  std::string best;
+  std::size_t best_distance = 3;  // suggest only near misses (typos)
+  for (const std::string& name : allowed)
+    if (const std::size_t d = edit_distance(key, name); d < best_distance) best = name, best_distance = d;
+  if (!best.empty()) detail += "; did you mean " + in_quotes(best) + "?";
+  detail += " (accepted:";
+  for (std::size_t i = 0; i < allowed.size(); ++i) detail += (i ? ", " : " ") + allowed[i];
+  return detail + ")";
 }
 
 const json* member(const json& object, std::string_view key) {
@@ -188,41 +183,98 @@ std::size_t code_points(const std::string& s) {
   return static_cast<std::size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
 }
 
-/// One schema pass over a job document. Geometry problems met on the way (they are 422, not
-/// 400) are remembered, not thrown, so that every schema violation is reported first.
+/// One schema pass over a job document. It goes on after a violation, so that a client learns
+/// of every mistake at once: each member is read under attempt(), which records the violation
+/// and moves on to the next member (a member in error keeps its default). Geometry problems met
+/// on the way (they are 422, not 400) are remembered, not thrown, so that every schema
+/// violation is reported first.
 class JobReader {
  public:
+  explicit JobReader(const JobLimits& limits) : limits_(limits) {}
+
   Job read(const json& body) {
     Job job;
-    check_object(body, "", "");
-    if (const json* v = member(body, "name")) {
-      job.name = string(*v, "/name");
+    attempt([&] { check_object(body, "", ""); });
+    if (!body.is_object()) return job;
+    attempt_member(body, "name", [&](const json& v) {
+      job.name = string(v, "/name");
       if (const std::size_t n = code_points(job.name); n > 200)
         invalid("/name", "must be at most 200 characters, got " + std::to_string(n));
-    }
-    const json* mesh = member(body, "mesh");
-    if (!mesh) invalid("/mesh", "missing required field \"mesh\"");
-    read_mesh(*mesh, job.mesh);
-    if (const json* v = member(body, "curves")) {
-      const json& curves = array(*v, "/curves");
-      for (std::size_t c = 0; c < curves.size(); ++c) job.mesh.curves.push_back(read_curve(curves[c], child("/curves", c)));
-    }
-    if (const json* v = member(body, "corners")) {
-      const json& corners = array(*v, "/corners");
+    });
+    attempt([&] {
+      const json* mesh = member(body, "mesh");
+      if (!mesh) invalid("/mesh", "missing required field \"mesh\"");
+      read_mesh(*mesh, job.mesh);
+    });
+    attempt_member(body, "curves", [&](const json& v) {
+      const json& curves = array(v, "/curves");
+      if (curves.size() > limits_.max_curves)
+        too_large("/curves", "the job has " + std::to_string(curves.size()) + " curves; this server accepts at most " +
+                                 std::to_string(limits_.max_curves));
+      for (std::size_t c = 0; c < curves.size(); ++c)
+        attempt([&] { job.mesh.curves.push_back(read_curve(curves[c], child("/curves", c))); });
+    });
+    attempt_member(body, "corners", [&](const json& v) {
+      const json& corners = array(v, "/corners");
       for (std::size_t i = 0; i < corners.size(); ++i) {
         const std::string pointer = child("/corners", i);
-        job.mesh.corners.push_back(index(corners[i], pointer, pointer, "corner"));
+        attempt([&] { job.mesh.corners.push_back(index(corners[i], pointer, pointer, "corner")); });
       }
-    }
-    if (const json* v = member(body, "flow")) job.flow = read_flow(*v);
-    if (const json* v = member(body, "output")) job.output = read_output(*v);
+    });
+    attempt_member(body, "flow", [&](const json& v) { job.flow = read_flow(v); });
+    attempt_member(body, "output", [&](const json& v) { job.output = read_output(v); });
     return job;
   }
 
+  /// Every schema violation found (400), in document order; empty if none.
+  const std::vector<Problem>& violations() const { return violations_; }
   /// The first geometry problem seen during read(), if any.
   const std::optional<Problem>& geometry() const { return geometry_; }
 
  private:
+  /// At most this many violations are listed: past it, the client has enough to go on and a
+  /// document of a million bad values must not cost a million messages.
+  static constexpr std::size_t kMaxViolations = 50;
+
+  /// Runs `read`; a schema violation it throws is recorded and reading goes on. A problem that
+  /// is not a schema violation (a size limit) ends the pass at once.
+  template <class Read>
+  void attempt(Read&& read) {
+    try {
+      read();
+    } catch (const ProblemError& e) {
+      if (e.problem().status != 400 || e.problem().type != invalid_job("", "").type) throw;
+      if (violations_.size() >= kMaxViolations) throw too_many();
+      violations_.push_back(e.problem());
+    }
+  }
+
+  template <class Read>
+  void attempt_member(const json& object, std::string_view key, Read&& read) {
+    if (const json* v = member(object, key)) attempt([&] { read(*v); });
+  }
+
+  ProblemError too_many() const {
+    Problem first = violations_.front();
+    for (const Problem& p : violations_) first.errors.push_back({p.pointer.value_or(""), p.detail});
+    first.errors.push_back({"", "more than " + std::to_string(kMaxViolations) + " violations; the rest are not listed"});
+    return ProblemError(std::move(first));
+  }
+
+  [[noreturn]] static void too_large(std::string pointer, std::string detail) {
+    throw ProblemError(make_problem(422, "limit-exceeded", "Limit exceeded", std::move(detail), std::move(pointer)));
+  }
+
+  /// `v` must be an object whose members all appear in job_object_fields().at(pattern); every
+  /// unknown member is a violation of its own.
+  void check_object(const json& v, const std::string& pointer, const std::string& pattern) {
+    if (!v.is_object()) invalid(pointer, "must be an object, got " + got(v));
+    const std::vector<std::string>& allowed = job_object_fields().at(pattern);
+    for (const auto& [key, value] : v.items())
+      if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
+        attempt([&] { invalid(child(pointer, key), unknown_field_detail(key, pointer, allowed)); });
+  }
+
   void defer(std::string pointer, std::string detail) {
     if (!geometry_) geometry_ = unusable_geometry(std::move(pointer), std::move(detail));
   }
@@ -252,6 +304,17 @@ class JobReader {
     return p;
   }
 
+  /// A mesh larger than the server accepts is refused before anything of its size is built.
+  void check_mesh_size(std::size_t vertices, std::size_t faces, const std::string& vertices_pointer,
+                       const std::string& faces_pointer) const {
+    if (vertices > limits_.max_vertices)
+      too_large(vertices_pointer, "the mesh has " + std::to_string(vertices) + " vertices; this server accepts at most " +
+                                      std::to_string(limits_.max_vertices));
+    if (faces > limits_.max_faces)
+      too_large(faces_pointer, "the mesh has " + std::to_string(faces) + " faces; this server accepts at most " +
+                                   std::to_string(limits_.max_faces));
+  }
+
   void read_mesh(const json& v, ControlMesh& mesh) {
     check_object(v, "/mesh", "/mesh");
     const json* vertices = member(v, "vertices");
@@ -265,6 +328,7 @@ class JobReader {
       } catch (const InvalidInputError& e) {
         defer(e.pointer(), e.what());
       }
+      check_mesh_size(static_cast<std::size_t>(mesh.positions.rows()), mesh.faces.size(), "/mesh/obj", "/mesh/obj");
       return;
     }
     if (!vertices && !faces) invalid("/mesh", "the mesh needs \"vertices\" and \"faces\", or \"obj\"");
@@ -272,19 +336,26 @@ class JobReader {
     if (!faces) invalid("/mesh/faces", "missing: \"vertices\" need \"faces\"");
 
     const json& vs = array(*vertices, "/mesh/vertices");
-    mesh.positions.resize(static_cast<Eigen::Index>(vs.size()), 3);
-    for (std::size_t i = 0; i < vs.size(); ++i)
-      mesh.positions.row(static_cast<Eigen::Index>(i)) = vec3(vs[i], child("/mesh/vertices", i)).transpose();
-
     const json& fs = array(*faces, "/mesh/faces");
+    check_mesh_size(vs.size(), fs.size(), "/mesh/vertices", "/mesh/faces");
+    mesh.positions.setZero(static_cast<Eigen::Index>(vs.size()), 3);
+    for (std::size_t i = 0; i < vs.size(); ++i)
+      attempt([&] { mesh.positions.row(static_cast<Eigen::Index>(i)) = vec3(vs[i], child("/mesh/vertices", i)).transpose(); });
+
     mesh.faces.reserve(fs.size());
     for (std::size_t f = 0; f < fs.size(); ++f) {
       const std::string pointer = child("/mesh/faces", f);
-      const json& face = array(fs[f], pointer);
+      if (!fs[f].is_array()) {
+        attempt([&] { (void)array(fs[f], pointer); });
+        mesh.faces.push_back(Face::tri(0, 1, 2));  // a stand-in, never used: the violation is thrown first
+        continue;
+      }
+      const json& face = fs[f];
       Face out;
       const std::string what = "face " + std::to_string(f);
       for (std::size_t k = 0; k < face.size(); ++k) {
-        const int i = index(face[k], child(pointer, k), pointer, what.c_str());
+        int i = 0;
+        attempt([&] { i = index(face[k], child(pointer, k), pointer, what.c_str()); });
         // Face marks a triangle by v[3] == -1, so a negative index must not reach it.
         if (i < 0)
           defer(pointer, what + " refers to vertex " + face[k].dump() + ", which does not exist (indices are 0-based)");
@@ -321,53 +392,60 @@ class JobReader {
     return curve;
   }
 
-  static FlowOptions read_flow(const json& v) {
+  FlowOptions read_flow(const json& v) {
     check_object(v, "/flow", "/flow");
     FlowOptions flow;
-    if (const json* x = member(v, "type")) flow.type = enumerated(*x, "/flow/type", kFlowTypes);
-    if (const json* x = member(v, "time_step")) flow.time_step = positive(*x, "/flow/time_step");
-    if (const json* x = member(v, "max_steps")) flow.max_steps = integer(*x, "/flow/max_steps", 0);
-    if (const json* x = member(v, "tolerance")) flow.tolerance = positive(*x, "/flow/tolerance");
-    if (const json* x = member(v, "stop")) flow.stop = enumerated(*x, "/flow/stop", kStopRules);
-    if (const json* x = member(v, "quadrature_epsilon")) flow.quadrature_epsilon = positive(*x, "/flow/quadrature_epsilon");
+    attempt_member(v, "type", [&](const json& x) { flow.type = enumerated(x, "/flow/type", kFlowTypes); });
+    attempt_member(v, "time_step", [&](const json& x) { flow.time_step = positive(x, "/flow/time_step"); });
+    attempt_member(v, "max_steps", [&](const json& x) { flow.max_steps = integer(x, "/flow/max_steps", 0); });
+    attempt_member(v, "tolerance", [&](const json& x) { flow.tolerance = positive(x, "/flow/tolerance"); });
+    attempt_member(v, "stop", [&](const json& x) { flow.stop = enumerated(x, "/flow/stop", kStopRules); });
+    attempt_member(v, "quadrature_epsilon", [&](const json& x) { flow.quadrature_epsilon = positive(x, "/flow/quadrature_epsilon"); });
     // ENGINE.md §4 caps k at 4; k >= 1 for flows is the engine's rule, not the format's.
-    if (const json* x = member(v, "quadrature_level")) flow.quadrature_level = integer(*x, "/flow/quadrature_level", 0, 4);
-    if (const json* x = member(v, "tangential_relaxation")) {
-      const double r = number(*x, "/flow/tangential_relaxation");
-      if (!(r >= 0 && r <= 1)) invalid("/flow/tangential_relaxation", "must be in [0, 1], got " + x->dump());
+    attempt_member(v, "quadrature_level", [&](const json& x) { flow.quadrature_level = integer(x, "/flow/quadrature_level", 0, 4); });
+    attempt_member(v, "tangential_relaxation", [&](const json& x) {
+      const double r = number(x, "/flow/tangential_relaxation");
+      if (!(r >= 0 && r <= 1)) invalid("/flow/tangential_relaxation", "must be in [0, 1], got " + x.dump());
       flow.tangential_relaxation = r;
-    }
-    if (const json* r = member(v, "regularization")) {
+    });
+    attempt_member(v, "regularization", [&](const json& r) {
       const std::string p = "/flow/regularization";
-      check_object(*r, p, p);
+      check_object(r, p, p);
       RegularizationOptions& reg = flow.regularization;
-      if (const json* x = member(*r, "enabled")) reg.enabled = boolean(*x, p + "/enabled");
-      if (const json* x = member(*r, "every")) reg.every = integer(*x, p + "/every", 1);
-      if (const json* x = member(*r, "time_step")) reg.time_step = positive(*x, p + "/time_step");
-      if (const json* x = member(*r, "max_iterations")) reg.max_iterations = integer(*x, p + "/max_iterations", 0);
-    }
+      attempt_member(r, "enabled", [&](const json& x) { reg.enabled = boolean(x, p + "/enabled"); });
+      attempt_member(r, "every", [&](const json& x) { reg.every = integer(x, p + "/every", 1); });
+      attempt_member(r, "time_step", [&](const json& x) { reg.time_step = positive(x, p + "/time_step"); });
+      attempt_member(r, "max_iterations", [&](const json& x) { reg.max_iterations = integer(x, p + "/max_iterations", 0); });
+    });
     return flow;
   }
 
-  static OutputOptions read_output(const json& v) {
+  OutputOptions read_output(const json& v) {
     check_object(v, "/output", "/output");
     OutputOptions output;
-    if (const json* x = member(v, "format")) output.format = enumerated(*x, "/output/format", kFormats);
-    if (const json* x = member(v, "surface")) output.surface = enumerated(*x, "/output/surface", kSurfaces);
-    if (const json* x = member(v, "level")) output.level = integer(*x, "/output/level", 0, 6);
+    attempt_member(v, "format", [&](const json& x) { output.format = enumerated(x, "/output/format", kFormats); });
+    attempt_member(v, "surface", [&](const json& x) { output.surface = enumerated(x, "/output/surface", kSurfaces); });
+    attempt_member(v, "level", [&](const json& x) { output.level = integer(x, "/output/level", 0, 6); });
     return output;
   }
 
+  const JobLimits& limits_;
+  std::vector<Problem> violations_;
   std::optional<Problem> geometry_;
 };
 
 // --- Text to DOM ---------------------------------------------------------------------------
 
 /// Builds the DOM like json::parse, but knows the JSON pointer of the value being read, so a
-/// number that overflows a double is blamed on its place, and refuses duplicate members
-/// (json::parse keeps the last one silently).
+/// number that overflows a double or a syntax error is blamed on its place, refuses duplicate
+/// members (json::parse keeps the last one silently) and refuses nesting deeper than
+/// `max_depth` as soon as it is reached. The pointer is built only when a problem needs it: a
+/// pointer string kept per open container made a deep or long-keyed document cost memory
+/// quadratic in its size (20,000 levels of `[` took 370 MB).
 class DomBuilder final : public nlohmann::json_sax<json> {
  public:
+  explicit DomBuilder(std::size_t max_depth) : max_depth_(max_depth) {}
+
   json root;
   std::optional<Problem> problem;
 
@@ -387,7 +465,8 @@ class DomBuilder final : public nlohmann::json_sax<json> {
   bool key(string_t& k) override {
     Frame& top = stack_.back();
     if (top.node->contains(k)) {
-      problem = invalid_job(child(top.pointer, k), "duplicate field " + in_quotes(k) + (top.pointer.empty() ? " at the top level" : " in " + top.pointer));
+      const std::string at = pointer_of(stack_.size());
+      problem = invalid_job(child(at, k), "duplicate field " + in_quotes(k) + (at.empty() ? " at the top level" : " in " + at));
       return false;
     }
     top.key = std::move(k);
@@ -402,11 +481,11 @@ class DomBuilder final : public nlohmann::json_sax<json> {
       // Wherever it stands, even as a coordinate: it is not an I-JSON number (RFC 7493 §2.2),
       // and JSON Schema validators refuse it as well (ajv: not a number), so it is a schema
       // violation, not geometry.
-      const std::string shown = quote_excerpt(token, 40);
-      problem = invalid_job(value_pointer(), "the number " + shown + " is too large for a double");
+      problem = invalid_job(value_pointer(), "the number " + quote_excerpt(token, 40) + " is too large for a double");
     } else {
       // The message quotes the bytes last read, which may be anything the client sent.
-      problem = malformed_json("the body is not valid JSON (byte " + std::to_string(position) + "): " + quote_excerpt(message, 200));
+      problem = malformed_json("the body is not valid JSON (byte " + std::to_string(position) + "): " + quote_excerpt(message, 200),
+                               value_pointer());
     }
     return false;
   }
@@ -414,15 +493,26 @@ class DomBuilder final : public nlohmann::json_sax<json> {
  private:
   struct Frame {
     json* node;
-    std::string pointer;
     std::string key;  // objects: the member being read
   };
+
+  /// The pointer of the container stack_[depth - 1] (depth 0: the whole document).
+  std::string pointer_of(std::size_t depth) const {
+    std::string out;
+    for (std::size_t i = 1; i < depth; ++i) {
+      const Frame& parent = stack_[i - 1];
+      // A container being read is always the last value its parent received.
+      out = parent.node->is_array() ? child(out, parent.node->size() - 1) : child(out, parent.key);
+    }
+    return out;
+  }
 
   /// The pointer of the next value of the innermost open container.
   std::string value_pointer() const {
     if (stack_.empty()) return "";
     const Frame& top = stack_.back();
-    return top.node->is_array() ? child(top.pointer, top.node->size()) : child(top.pointer, top.key);
+    const std::string at = pointer_of(stack_.size());
+    return top.node->is_array() ? child(at, top.node->size()) : child(at, top.key);
   }
 
   json* place(json value) {
@@ -443,8 +533,12 @@ class DomBuilder final : public nlohmann::json_sax<json> {
     return true;
   }
   bool open(json container) {
-    std::string pointer = value_pointer();
-    stack_.push_back({place(std::move(container)), std::move(pointer), {}});
+    if (stack_.size() >= max_depth_) {
+      problem = invalid_job(value_pointer(), "the document nests deeper than " + std::to_string(max_depth_) +
+                                                 " levels of arrays and objects (a job needs at most 5)");
+      return false;
+    }
+    stack_.push_back({place(std::move(container)), {}});
     return true;
   }
   bool close() {
@@ -452,6 +546,7 @@ class DomBuilder final : public nlohmann::json_sax<json> {
     return true;
   }
 
+  std::size_t max_depth_;
   std::vector<Frame> stack_;
 };
 
@@ -473,9 +568,15 @@ const std::map<std::string, std::vector<std::string>>& job_object_fields() {
   return fields;
 }
 
-Job parse_job(const nlohmann::json& body) {
-  JobReader reader;
+Job parse_job(const nlohmann::json& body, const JobLimits& limits) {
+  JobReader reader(limits);
   Job job = reader.read(body);
+  if (const std::vector<Problem>& all = reader.violations(); !all.empty()) {
+    Problem first = all.front();
+    if (all.size() > 1)
+      for (const Problem& p : all) first.errors.push_back({p.pointer.value_or(""), p.detail});
+    throw ProblemError(std::move(first));
+  }
   if (reader.geometry()) throw ProblemError(*reader.geometry());
   try {
     (void)build_topology(job.mesh);
@@ -490,13 +591,13 @@ Job parse_job(const nlohmann::json& body) {
   return job;
 }
 
-Job parse_job_text(std::string_view text) {
-  DomBuilder builder;
+Job parse_job_text(std::string_view text, const JobLimits& limits) {
+  DomBuilder builder(limits.max_depth);
   if (!json::sax_parse(text, &builder)) {
     if (builder.problem) throw ProblemError(*builder.problem);
     throw ProblemError(malformed_json("the body is not valid JSON"));
   }
-  return parse_job(builder.root);
+  return parse_job(builder.root, limits);
 }
 
 nlohmann::json job_to_json(const Job& job) {

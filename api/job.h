@@ -4,6 +4,8 @@
 // (POST /v1/jobs) and the offline tool (`subflow run JOB.json`), so both accept exactly the
 // same documents and refuse the rest with the same problem details.
 
+#include <cstddef>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -27,6 +29,24 @@ struct Job {
   OutputOptions output;
 };
 
+/// What a job document may hold (API.md "Limits"; `subflow serve` flags): bounds on what one
+/// request can make the service build. Depth is checked while parsing, before the document is
+/// built; sizes before the mesh is. Beyond a bound the job is refused with 400 invalid-job
+/// (depth) or 422 limit-exceeded at the member that is too large.
+struct JobLimits {
+  std::size_t max_depth = 32;        // nesting of arrays and objects (a job needs 5)
+  std::size_t max_vertices = 200000; // control vertices (the seed's largest model has 23,700)
+  std::size_t max_faces = 200000;    // control faces
+  std::size_t max_curves = 10000;    // entries of `curves`
+
+  /// The offline tool's bounds: depth only (a model is as large as the machine allows).
+  static JobLimits offline() {
+    JobLimits l;
+    l.max_vertices = l.max_faces = l.max_curves = SIZE_MAX;
+    return l;
+  }
+};
+
 /// \brief Parses and validates a job request body.
 ///
 /// Two passes. The schema pass checks the document against proto-schemas/job.schema.json by
@@ -37,16 +57,18 @@ struct Job {
 /// returned Job always has a usable mesh.
 ///
 /// Throws ProblemError: 400 invalid-job for schema violations, 422 unusable-geometry for
-/// geometry (the pointer names the face, vertex, curve vertex or co-normal list). All schema
-/// violations are reported before any geometry problem.
-Job parse_job(const nlohmann::json& body);
+/// geometry (the pointer names the face, vertex, curve vertex or co-normal list), 422
+/// limit-exceeded beyond `limits`. Schema violations are reported before any geometry problem,
+/// and all of them (up to 50) at once: the first as the problem's detail and pointer, every one
+/// in its `errors` list when there are several.
+Job parse_job(const nlohmann::json& body, const JobLimits& limits = {});
 
 /// Parses `text` as JSON, then as a job (parse_job). Throws ProblemError: 400 malformed-json
 /// with the parser's byte position for text that is not JSON; a duplicate member name is a 400
 /// invalid-job (the document would be ambiguous); so is a number too large for a double,
 /// wherever it stands (not an I-JSON number, RFC 7493 §2.2; JSON Schema validators such as ajv
 /// refuse it too), with the pointer of the number.
-Job parse_job_text(std::string_view text);
+Job parse_job_text(std::string_view text, const JobLimits& limits = {});
 
 /// The normalised job: every field present with its value or default, the mesh as
 /// vertices + faces (also when it came as OBJ text), `quadrature_level` only when set.

@@ -5,7 +5,9 @@
 
 #include <exception>
 #include <string>
+#include <optional>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -16,24 +18,34 @@ inline constexpr std::string_view kProblemTypeBase = "https://subflow.dev/proble
 
 /// \brief One problem: what went wrong, and where in the request.
 ///
-/// `pointer` is an RFC 6901 JSON pointer into the request body ("/mesh/faces/17"), empty when
-/// the problem is not about one field (e.g. malformed JSON). Serialised by to_json() as an
-/// RFC 9457 extension member, the convention of RFC 9457 §3's validation example.
+/// `pointer` is an RFC 6901 JSON pointer into the request body ("/mesh/faces/17"; "" is the
+/// whole body, e.g. a body that is not an object), absent when the problem is not about a place
+/// in the body (404, 405, ...). Serialised by to_json() as an RFC 9457 extension member, the
+/// convention of RFC 9457 §3's validation example. `errors` lists every violation found when
+/// there were several (the first is also the problem's own detail and pointer).
 struct Problem {
   int status = 500;
   std::string type;    // absolute URI, kProblemTypeBase + slug
   std::string title;   // short and fixed per type
   std::string detail;  // this occurrence, for a human
-  std::string pointer;
+  std::optional<std::string> pointer;
 
-  /// {type, title, status, detail} and `pointer` when it is set (see proto-schemas/problem.schema.json).
+  struct Violation {
+    std::string pointer;
+    std::string detail;
+  };
+  std::vector<Violation> errors;  // empty, or every violation found (at least two)
+
+  /// {type, title, status, detail}, `pointer` when it is set and `errors` when there are
+  /// several (see proto-schemas/problem.schema.json).
   nlohmann::json to_json() const;
 };
 
 // The problem types of the job format. Each helper fills type, title and status.
 
-/// 400: the body is not JSON at all. `detail` should name the byte position.
-Problem malformed_json(std::string detail);
+/// 400: the body is not JSON at all. `detail` should name the byte position; `pointer` is
+/// where the parser stopped (the value being read, "" at the top).
+Problem malformed_json(std::string detail, std::string pointer = "");
 /// 400: well-formed JSON that violates proto-schemas/job.schema.json (unknown field, wrong
 /// type, value out of range, bad enum, missing or conflicting members).
 Problem invalid_job(std::string pointer, std::string detail);
@@ -47,7 +59,8 @@ Problem unusable_geometry(std::string pointer, std::string detail);
 /// result-not-ready 409, no-result 409, result-expired 410, payload-too-large 413,
 /// unsupported-media-type 415, unsupported-option 422, unauthorized 401, queue-full 503,
 /// shutting-down 503, flow-failed (the `error` of a failed job), internal-error 500.
-Problem make_problem(int status, std::string_view slug, std::string title, std::string detail, std::string pointer = "");
+Problem make_problem(int status, std::string_view slug, std::string title, std::string detail,
+                     std::optional<std::string> pointer = std::nullopt);
 
 /// 422: a schema-valid job asking for something this build cannot do (e.g. a flow type the
 /// engine does not offer), at `pointer`.

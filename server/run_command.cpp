@@ -124,7 +124,7 @@ int run_command(std::span<const std::string_view> args, std::ostream& out, std::
   if (!arguments) return 2;
   Job job;
   try {
-    job = parse_job_text(read_file(arguments->job_path));
+    job = parse_job_text(read_file(arguments->job_path), JobLimits::offline());
   } catch (const ProblemError& e) {
     err << "subflow run: " << arguments->job_path << ": " << e.what() << "\n";
     return 3;

@@ -89,7 +89,7 @@ std::string verdict(json body, const std::string& at, const json& value) {
     (void)parse_job(body);
     return "";
   } catch (const ProblemError& e) {
-    return e.problem().pointer + " (" + std::to_string(e.problem().status) + ": " + e.problem().detail + ")";
+    return e.problem().pointer.value_or("(none)") + " (" + std::to_string(e.problem().status) + ": " + e.problem().detail + ")";
   }
 }
 

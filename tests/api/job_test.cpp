@@ -457,7 +457,7 @@ TEST(ParseJobText, MalformedJson) {
   EXPECT_EQ(p->status, 400);
   EXPECT_EQ(p->type, "https://subflow.dev/problems/malformed-json");
   EXPECT_CONTAINS(p->detail, "byte 32");
-  EXPECT_EQ(p->pointer, "");
+  EXPECT_EQ(p->pointer, "/mesh/vertices/1");  // where the parser stopped
 
   const auto empty = problem_of_text("");
   ASSERT_TRUE(empty.has_value());
@@ -467,6 +467,105 @@ TEST(ParseJobText, MalformedJson) {
   const auto trailing = problem_of_text(minimal_job().dump() + " x");
   ASSERT_TRUE(trailing.has_value());
   EXPECT_EQ(trailing->type, "https://subflow.dev/problems/malformed-json");
+}
+
+TEST(ParseJobText, ABodyThatIsNotAnObjectIsBlamedOnTheRoot) {
+  for (const char* text : {"[]", "1", "\"job\"", "null"}) {
+    const auto p = problem_of_text(text);
+    ASSERT_TRUE(p.has_value()) << text;
+    EXPECT_EQ(p->status, 400);
+    EXPECT_EQ(p->pointer, "") << text;  // present: the whole body
+    EXPECT_TRUE(p->to_json().contains("pointer")) << text;
+  }
+}
+
+// Issue 14, reproducer 2: 2·10⁴ levels of `[` took 0.87 s and 370 MB, 10⁵ levels a bad_alloc,
+// 1 MB of nested long keys 494 MB (a pointer string per open level). Refused at the limit now.
+TEST(ParseJobText, NestingDeeperThanTheLimitIsRefusedAtOnce) {
+  const auto deep = problem_of_text(std::string(100000, '['));
+  ASSERT_TRUE(deep.has_value());
+  EXPECT_EQ(deep->status, 400);
+  EXPECT_EQ(deep->type, "https://subflow.dev/problems/invalid-job");
+  EXPECT_CONTAINS(deep->detail, "deeper than 32");
+  EXPECT_EQ(deep->pointer->size(), 2u * 32);  // "/0" per level down to the refused one
+
+  std::string keys;
+  for (int i = 0; i < 40; ++i) keys += "{\"" + std::string(20000, 'k') + "\":";
+  const auto keyed = problem_of_text(keys);
+  ASSERT_TRUE(keyed.has_value());
+  EXPECT_CONTAINS(keyed->detail, "deeper than 32");
+
+  JobLimits tight;
+  tight.max_depth = 3;
+  EXPECT_THROW((void)parse_job_text(minimal_job().dump(), tight), ProblemError);  // mesh/vertices/[x] is 4 deep
+  tight.max_depth = 4;
+  EXPECT_NO_THROW((void)parse_job_text(minimal_job().dump(), tight));
+}
+
+TEST(ParseJob, MeshesAndCurveListsAboveTheLimitsAreRefusedBeforeBeingBuilt) {
+  JobLimits limits;
+  limits.max_vertices = 3;
+  json body = minimal_job();
+  auto refused = [&](const JobLimits& l) -> std::optional<Problem> {
+    try {
+      (void)parse_job(body, l);
+    } catch (const ProblemError& e) {
+      return e.problem();
+    }
+    return std::nullopt;
+  };
+  const auto vertices = refused(limits);
+  ASSERT_TRUE(vertices.has_value());
+  EXPECT_EQ(vertices->status, 422);
+  EXPECT_EQ(vertices->type, "https://subflow.dev/problems/limit-exceeded");
+  EXPECT_EQ(vertices->pointer, "/mesh/vertices");
+  EXPECT_CONTAINS(vertices->detail, "at most 3");
+
+  limits = {};
+  limits.max_faces = 0;
+  EXPECT_EQ(refused(limits)->pointer, "/mesh/faces");
+  limits = {};
+  limits.max_curves = 0;
+  body["curves"] = json::array({{{"vertices", {0, 1}}}});
+  EXPECT_EQ(refused(limits)->pointer, "/curves");
+  body.erase("curves");
+  body["mesh"] = {{"obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4\nf 1 4 3\n"}};
+  limits = {};
+  limits.max_vertices = 3;
+  EXPECT_EQ(refused(limits)->pointer, "/mesh/obj");
+  EXPECT_FALSE(refused(JobLimits{}).has_value());
+}
+
+TEST(ParseJob, EveryViolationIsListedNotOnlyTheFirst) {
+  json body = minimal_job();
+  body["colour"] = "red";
+  body["flow"] = {{"time_step", -1}, {"max_steps", 2.5}, {"stop", "never"}, {"tolerance", 1e-3}};
+  body["output"] = {{"level", 9}};
+  body["mesh"]["vertices"][1] = {0, "y", 0};
+  const auto p = problem_of(body);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->status, 400);
+  EXPECT_EQ(p->pointer, "/colour");  // the first, in document order
+  std::vector<std::string> pointers;
+  for (const Problem::Violation& v : p->errors) pointers.push_back(v.pointer);
+  EXPECT_EQ(pointers, (std::vector<std::string>{"/colour", "/mesh/vertices/1/1", "/flow/time_step", "/flow/max_steps",
+                                                "/flow/stop", "/output/level"}));
+  const json j = p->to_json();
+  ASSERT_EQ(j.at("errors").size(), 6u);
+  EXPECT_EQ(j.at("errors")[2].at("pointer"), "/flow/time_step");
+
+  // One violation: no list, as before.
+  json one = minimal_job();
+  one["flow"] = {{"time_step", 0}};
+  EXPECT_TRUE(problem_of(one)->errors.empty());
+
+  // A million bad values cost at most 50 messages.
+  json many = minimal_job();
+  many["corners"] = json::array();
+  for (int i = 0; i < 100000; ++i) many["corners"].push_back("x");
+  const auto capped = problem_of(many);
+  ASSERT_TRUE(capped.has_value());
+  EXPECT_EQ(capped->errors.size(), 51u);
 }
 
 TEST(ParseJobText, DuplicateFieldIsRefused) {

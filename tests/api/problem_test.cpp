@@ -29,7 +29,7 @@ TEST(Problem, ToJsonEmitsPointerOnlyWhenSet) {
   EXPECT_EQ(with.at("pointer"), "/mesh/faces/17");
   EXPECT_EQ(with.size(), 5u);
 
-  const nlohmann::json without = malformed_json("unexpected end of input at byte 1").to_json();
+  const nlohmann::json without = make_problem(404, "not-found", "Not found", "no job x").to_json();
   EXPECT_FALSE(without.contains("pointer"));
   EXPECT_EQ(without.size(), 4u);
 }

@@ -26,7 +26,7 @@ nlohmann::json verdict_of(const std::string& text) {
     return {{"verdict", "accept"}, {"pointer", nullptr}, {"detail", ""}};
   } catch (const subflow::ProblemError& e) {
     const subflow::Problem& p = e.problem();
-    return {{"verdict", std::to_string(p.status)}, {"pointer", p.pointer}, {"detail", p.detail}};
+    return {{"verdict", std::to_string(p.status)}, {"pointer", p.pointer ? nlohmann::json(*p.pointer) : nlohmann::json(nullptr)}, {"detail", p.detail}};
   } catch (const std::exception& e) {
     // The parser promises ProblemError for every refusal; anything else is a bug to report.
     return {{"verdict", "crash"}, {"pointer", nullptr}, {"detail", e.what()}};
