@@ -444,7 +444,7 @@ class JobReader {
 /// quadratic in its size (20,000 levels of `[` took 370 MB).
 class DomBuilder final : public nlohmann::json_sax<json> {
  public:
-  explicit DomBuilder(std::size_t max_depth) : max_depth_(max_depth) {}
+  explicit DomBuilder(const JobLimits& limits) : max_depth_(limits.max_depth), max_bytes_(limits.max_document_bytes) {}
 
   json root;
   std::optional<Problem> problem;
@@ -528,11 +528,27 @@ class DomBuilder final : public nlohmann::json_sax<json> {
     return &((*top.node)[top.key] = std::move(value));
   }
 
+  /// Counts what a value costs in the DOM (a node, a container's allocation, a string's
+  /// characters; measured: a 16 MB body of [0,0,0] triples became 330 MB) and refuses the
+  /// document once the total passes the budget, before it is built any further.
+  bool afford(std::size_t bytes) {
+    bytes_ += bytes;
+    if (bytes_ <= max_bytes_) return true;
+    problem = make_problem(422, "limit-exceeded", "Limit exceeded",
+                           "the document needs more than " + std::to_string(max_bytes_ >> 20) +
+                               " MiB of memory to read; this server accepts smaller jobs",
+                           value_pointer());
+    return false;
+  }
+
   bool put(json value) {
+    if (!afford(sizeof(json) + (value.is_string() ? value.get_ref<const std::string&>().size() : 0))) return false;
     place(std::move(value));
     return true;
   }
   bool open(json container) {
+    // A container: its node, the vector or map behind it, and the allocator's overhead.
+    if (!afford(sizeof(json) + 64)) return false;
     if (stack_.size() >= max_depth_) {
       problem = invalid_job(value_pointer(), "the document nests deeper than " + std::to_string(max_depth_) +
                                                  " levels of arrays and objects (a job needs at most 5)");
@@ -546,7 +562,7 @@ class DomBuilder final : public nlohmann::json_sax<json> {
     return true;
   }
 
-  std::size_t max_depth_;
+  std::size_t max_depth_, max_bytes_, bytes_ = 0;
   std::vector<Frame> stack_;
 };
 
@@ -592,7 +608,7 @@ Job parse_job(const nlohmann::json& body, const JobLimits& limits) {
 }
 
 Job parse_job_text(std::string_view text, const JobLimits& limits) {
-  DomBuilder builder(limits.max_depth);
+  DomBuilder builder(limits);
   if (!json::sax_parse(text, &builder)) {
     if (builder.problem) throw ProblemError(*builder.problem);
     throw ProblemError(malformed_json("the body is not valid JSON"));

@@ -38,11 +38,14 @@ struct JobLimits {
   std::size_t max_vertices = 200000; // control vertices (the seed's largest model has 23,700)
   std::size_t max_faces = 200000;    // control faces
   std::size_t max_curves = 10000;    // entries of `curves`
+  /// The parsed document's estimated size in memory (a value costs 16 bytes and more, so a
+  /// body of small numbers grows about 20x): a mesh at the vertex and face limits needs ~40 MiB.
+  std::size_t max_document_bytes = 96u << 20;
 
   /// The offline tool's bounds: depth only (a model is as large as the machine allows).
   static JobLimits offline() {
     JobLimits l;
-    l.max_vertices = l.max_faces = l.max_curves = SIZE_MAX;
+    l.max_vertices = l.max_faces = l.max_curves = l.max_document_bytes = SIZE_MAX;
     return l;
   }
 };
