@@ -4,7 +4,10 @@
 #include <array>
 #include <cstdio>
 #include <ctime>
+#include <system_error>
 #include <utility>
+
+#include "api/random_id.h"
 
 namespace subflow {
 namespace {
@@ -16,6 +19,12 @@ constexpr std::array<std::pair<std::string_view, JobState>, 5> kStates{{{"queued
                                                                          {"succeeded", JobState::Succeeded},
                                                                          {"failed", JobState::Failed},
                                                                          {"cancelled", JobState::Cancelled}}};
+
+/// Heap bytes of a string beyond its object (short strings live inside it).
+std::size_t heap_bytes(const std::string& s) { return s.capacity() > 15 ? s.capacity() + 1 : 0; }
+
+/// Map node, order_ entry and listener bookkeeping of one record, beyond sizeof(Record).
+constexpr std::size_t kRecordIndexBytes = 160;
 
 }  // namespace
 
@@ -62,6 +71,7 @@ std::string format_timestamp(std::chrono::system_clock::time_point t) {
 
 struct JobRegistry::Record {
   std::string id;
+  std::string owner;  // opaque identity of the caller that submitted it ("" without API keys)
   std::shared_ptr<const Job> job;  // dropped once the job is final
   std::string name;
   int max_steps = 0;
@@ -74,29 +84,46 @@ struct JobRegistry::Record {
   std::optional<StopReason> stop;
   std::optional<CacheUse> cache;
   std::optional<Problem> error;
-  std::vector<StepMetrics> history;
-  std::vector<JobEvent> events;  // events[i].id == i + 1
+  // The event log: ids 1, 2, 3, ... The `state` and `done` events are kept as text, in id order;
+  // every other id is a `metrics` event, the next row of `metrics` (row i's event id is i + 1
+  // plus the number of texts before it). Only the first `metric_rows` rows are published.
+  std::vector<JobEvent> texts;
+  std::shared_ptr<MetricsLog> metrics;
+  std::size_t metric_rows = 0;
   bool complete = false;         // `done` written
   std::shared_ptr<std::atomic<bool>> cancel = std::make_shared<std::atomic<bool>>(false);
   std::shared_ptr<JobResult> result;
+  std::size_t result_bytes = 0;    // of `result`'s surface (RunOutcome::result_bytes)
+  std::size_t rendered_bytes = 0;  // of its renderings, as last counted (sweep)
   bool result_gone = false;  // deleted or expired
+  std::size_t bytes = 0, spill_bytes = 0;  // counted in the finished totals (once final)
   std::map<std::uint64_t, std::function<void()>> listeners;
+
+  std::uint64_t event_count() const { return texts.size() + metric_rows; }
+  /// Memory this record holds, as counted against finished_jobs_bytes.
+  std::size_t memory_bytes() const {
+    std::size_t n = sizeof(Record) + kRecordIndexBytes + 2 * heap_bytes(id) + heap_bytes(owner) + heap_bytes(name);
+    n += texts.capacity() * sizeof(JobEvent);
+    for (const JobEvent& e : texts) n += heap_bytes(e.type) + heap_bytes(e.data);
+    if (error) n += heap_bytes(error->type) + heap_bytes(error->title) + heap_bytes(error->detail) + heap_bytes(error->pointer);
+    if (cache) n += heap_bytes(cache->key);
+    n += sizeof(MetricsLog) + metrics->memory_bytes();
+    return n + (result ? result_bytes + rendered_bytes : 0);
+  }
 };
 
-JobRegistry::JobRegistry(RegistryLimits limits) : limits_(limits), rng_(std::random_device{}()) {}
+JobRegistry::JobRegistry(RegistryLimits limits)
+    : limits_(std::move(limits)), spill_directory_(std::make_shared<SpillDirectory>(limits_.spill_directory)) {}
 
 std::string JobRegistry::new_id_locked() {
-  static constexpr char kHex[] = "0123456789abcdef";
   for (;;) {
-    std::uint64_t bits = rng_();
-    std::string id;
-    for (int i = 0; i < 16; ++i, bits >>= 4) id += kHex[bits & 15];
-    if (!jobs_.count(id)) return id;
+    std::string id = random_id();
+    if (!jobs_.count(id)) return id;  // 2^-128 per pair; the check costs nothing
   }
 }
 
 void JobRegistry::append_locked(Record& r, std::string type, std::string data) {
-  r.events.push_back({r.events.size() + 1, std::move(type), std::move(data)});
+  r.texts.push_back({r.event_count() + 1, std::move(type), std::move(data)});
 }
 
 void JobRegistry::set_state_locked(Record& r, JobState s) {
@@ -114,6 +141,45 @@ void JobRegistry::set_state_locked(Record& r, JobState s) {
     append_locked(r, "done", status_locked(r).dump());
     r.complete = true;
     r.job.reset();
+    count_finished_locked(r);
+  }
+}
+
+void JobRegistry::count_finished_locked(Record& r) {
+  r.bytes = r.memory_bytes();
+  r.spill_bytes = r.metrics->spilled_bytes();
+  finished_bytes_ += r.bytes;
+  finished_spill_bytes_ += r.spill_bytes;
+}
+
+void JobRegistry::recount_locked(Record& r, std::ptrdiff_t delta) {
+  r.bytes = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(r.bytes) + delta);
+  finished_bytes_ = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(finished_bytes_) + delta);
+}
+
+void JobRegistry::drop_result_locked(Record& r) {
+  if (!r.result) return;
+  recount_locked(r, -static_cast<std::ptrdiff_t>(r.result_bytes + r.rendered_bytes));
+  r.rendered_bytes = 0;
+}
+
+void JobRegistry::evict_locked(const Record* keep, std::vector<std::shared_ptr<Record>>& forgotten) {
+  auto over = [&] {
+    return finished_bytes_ > limits_.finished_jobs_bytes || finished_spill_bytes_ > limits_.finished_jobs_spill_bytes;
+  };
+  for (auto it = order_.begin(); it != order_.end() && over();) {
+    const auto found = jobs_.find(*it);
+    if (found == jobs_.end() || !is_final(found->second->state) || found->second.get() == keep) {
+      ++it;
+      continue;
+    }
+    const Record& r = *found->second;
+    finished_bytes_ -= r.bytes;
+    finished_spill_bytes_ -= r.spill_bytes;
+    ++forgotten_;
+    forgotten.push_back(std::move(found->second));
+    jobs_.erase(found);
+    it = order_.erase(it);
   }
 }
 
@@ -146,7 +212,7 @@ json JobRegistry::status_locked(const Record& r) const {
           {"links", {{"self", self}, {"events", self + "/events"}, {"result", self + "/result"}}}};
 }
 
-std::optional<std::string> JobRegistry::submit(Job job) {
+std::optional<std::string> JobRegistry::submit(Job job, std::string owner) {
   std::string id;
   {
     std::lock_guard lock(mutex_);
@@ -157,6 +223,8 @@ std::optional<std::string> JobRegistry::submit(Job job) {
     id = new_id_locked();
     auto r = std::make_shared<Record>();
     r->id = id;
+    r->owner = std::move(owner);
+    r->metrics = std::make_shared<MetricsLog>(limits_.job_metrics_memory_bytes, spill_directory_);
     r->name = job.name;
     r->max_steps = job.flow.type == FlowType::None ? 0 : job.flow.max_steps;
     r->output = job.output;
@@ -179,23 +247,37 @@ std::optional<json> JobRegistry::status(const std::string& id) const {
   return status_locked(*it->second);
 }
 
-json JobRegistry::list(std::size_t limit, std::optional<JobState> state) const {
+std::optional<std::string> JobRegistry::owner(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  return it->second->owner;
+}
+
+json JobRegistry::list(std::size_t limit, std::optional<JobState> state, const std::optional<std::string>& owner) const {
   std::lock_guard lock(mutex_);
   json out = json::array();
   for (auto it = order_.rbegin(); it != order_.rend() && out.size() < limit; ++it) {
     const auto found = jobs_.find(*it);
     if (found == jobs_.end()) continue;
     if (state && found->second->state != *state) continue;
+    if (owner && found->second->owner != *owner) continue;
     out.push_back(status_locked(*found->second));
   }
   return out;
 }
 
-std::optional<std::vector<StepMetrics>> JobRegistry::history(const std::string& id) const {
+std::optional<MetricsView> JobRegistry::metrics(const std::string& id) const {
   std::lock_guard lock(mutex_);
   const auto it = jobs_.find(id);
   if (it == jobs_.end()) return std::nullopt;
-  return it->second->history;
+  return MetricsView{it->second->metrics, it->second->metric_rows};
+}
+
+std::optional<std::vector<StepMetrics>> JobRegistry::history(const std::string& id) const {
+  const auto view = metrics(id);
+  if (!view) return std::nullopt;
+  return view->log->read(0, view->rows);
 }
 
 std::optional<JobState> JobRegistry::cancel(const std::string& id) {
@@ -213,6 +295,7 @@ std::optional<JobState> JobRegistry::cancel(const std::string& id) {
         break;
       case JobState::Running: r.cancel->store(true); break;
       default:
+        drop_result_locked(r);
         r.result.reset();
         r.result_gone = true;
         break;
@@ -253,16 +336,44 @@ ResultLookup JobRegistry::result(const std::string& id) const {
 }
 
 EventBatch JobRegistry::events_after(const std::string& id, std::uint64_t after, std::size_t max_count) const {
-  std::lock_guard lock(mutex_);
   EventBatch batch;
-  const auto it = jobs_.find(id);
-  if (it == jobs_.end()) return batch;
-  const Record& r = *it->second;
-  batch.found = true;
-  const std::size_t first = std::min<std::size_t>(after, r.events.size());
-  const std::size_t last = std::min(r.events.size(), first + max_count);
-  batch.events.assign(r.events.begin() + static_cast<std::ptrdiff_t>(first), r.events.begin() + static_cast<std::ptrdiff_t>(last));
-  batch.complete = r.complete && last == r.events.size();
+  std::shared_ptr<const MetricsLog> log;
+  std::vector<JobEvent> texts;  // the texts among ids (first, last]
+  std::uint64_t first = 0, last = 0;
+  std::size_t first_row = 0;    // the row of the first metrics event after `first`
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end()) return batch;
+    const Record& r = *it->second;
+    batch.found = true;
+    const std::uint64_t total = r.event_count();
+    first = std::min<std::uint64_t>(after, total);
+    last = std::min<std::uint64_t>(total, first + max_count);
+    const auto by_id = [](const JobEvent& e, std::uint64_t id) { return e.id < id; };
+    const auto from = std::lower_bound(r.texts.begin(), r.texts.end(), first + 1, by_id);
+    const auto to = std::lower_bound(from, r.texts.end(), last + 1, by_id);
+    first_row = first - static_cast<std::size_t>(from - r.texts.begin());
+    texts.assign(from, to);
+    batch.complete = r.complete && last == total;
+    log = r.metrics;
+  }
+  // The rows' texts are made without the registry's lock (a reader far behind may read the
+  // spill file); rows never change once published, so this is the text the live event had.
+  const std::size_t rows = static_cast<std::size_t>(last - first) - texts.size();
+  std::vector<StepMetrics> metrics;
+  try {
+    metrics = log->read(first_row, rows);
+  } catch (const std::system_error&) {
+  }
+  if (metrics.size() != rows) return EventBatch{};  // unreadable history: end the stream, never skip ids
+  batch.events.reserve(static_cast<std::size_t>(last - first));
+  auto text = texts.begin();
+  auto row = metrics.begin();
+  for (std::uint64_t e = first + 1; e <= last; ++e) {
+    if (text != texts.end() && text->id == e) batch.events.push_back(std::move(*text++));
+    else batch.events.push_back({e, "metrics", metrics_event_json(*row++).dump()});
+  }
   return batch;
 }
 
@@ -272,7 +383,7 @@ EventBatch JobRegistry::wait_events(const std::string& id, std::uint64_t after, 
     std::unique_lock lock(mutex_);
     changed_.wait_for(lock, timeout, [&] {
       const auto it = jobs_.find(id);
-      return it == jobs_.end() || it->second->events.size() > after || it->second->complete;
+      return it == jobs_.end() || it->second->event_count() > after || it->second->complete;
     });
   }
   return events_after(id, after, max_count);
@@ -322,15 +433,24 @@ void JobRegistry::on_cache(const std::string& id, const CacheUse& use) {
 }
 
 void JobRegistry::on_metrics(const std::string& id, const StepMetrics& m) {
+  std::shared_ptr<MetricsLog> log;
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end() || is_final(it->second->state)) return;
+    log = it->second->metrics;
+  }
+  // Appending may write the spill file: without the registry's lock. Only this job's worker
+  // appends, so the row is the next one; it is published (gets its event) below.
+  log->append(m);
   {
     std::lock_guard lock(mutex_);
     const auto it = jobs_.find(id);
     if (it == jobs_.end()) return;
     Record& r = *it->second;
-    r.history.push_back(m);
+    r.metric_rows = log->size();
     r.last_metrics = m;
     r.step = m.step;
-    append_locked(r, "metrics", metrics_event_json(m).dump());
     if (m.step > 0 && m.seconds_step > 0) {
       for (std::size_t b = 0; b < kStepSecondsBuckets.size(); ++b)
         if (m.seconds_step <= kStepSecondsBuckets[b]) ++step_buckets_[b];
@@ -342,6 +462,7 @@ void JobRegistry::on_metrics(const std::string& id, const StepMetrics& m) {
 }
 
 void JobRegistry::finish(const std::string& id, RunOutcome outcome) {
+  std::vector<std::shared_ptr<Record>> forgotten;  // destroyed after the lock is released
   {
     std::lock_guard lock(mutex_);
     const auto it = jobs_.find(id);
@@ -349,9 +470,10 @@ void JobRegistry::finish(const std::string& id, RunOutcome outcome) {
     Record& r = *it->second;
     r.stop = outcome.stop;
     r.error = std::move(outcome.error);
-    if (!outcome.history.empty()) r.history = std::move(outcome.history);
     r.result = outcome.state == JobState::Succeeded ? std::move(outcome.result) : nullptr;
+    r.result_bytes = r.result ? outcome.result_bytes : 0;
     set_state_locked(r, outcome.state);
+    evict_locked(&r, forgotten);
   }
   notify(id);
 }
@@ -388,28 +510,37 @@ void JobRegistry::cancel_running() {
 std::size_t JobRegistry::sweep(Clock::time_point now) {
   std::vector<std::shared_ptr<JobResult>> dropped;  // released after the lock
   std::vector<std::shared_ptr<Record>> forgotten;
+  // Renderings made since the last sweep count too. JobResult::rendered_bytes() waits for a
+  // rendering in progress, so it is asked without the registry's lock.
+  std::vector<std::pair<std::string, std::shared_ptr<JobResult>>> results;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, r] : jobs_)
+      if (is_final(r->state) && r->result) results.emplace_back(id, r->result);
+  }
+  std::vector<std::size_t> rendered;
+  rendered.reserve(results.size());
+  for (const auto& [id, result] : results) rendered.push_back(result->rendered_bytes());
   std::lock_guard lock(mutex_);
-  std::size_t finished = 0;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const auto it = jobs_.find(results[i].first);
+    if (it == jobs_.end() || it->second->result != results[i].second) continue;
+    Record& r = *it->second;
+    recount_locked(r, static_cast<std::ptrdiff_t>(rendered[i]) - static_cast<std::ptrdiff_t>(r.rendered_bytes));
+    r.rendered_bytes = rendered[i];
+  }
+  const Record* newest = nullptr;  // the last to finish stays, as in finish()
   for (const auto& [id, r] : jobs_) {
     if (!is_final(r->state)) continue;
-    ++finished;
+    if (!newest || r->finished_at > newest->finished_at) newest = r.get();
     if (r->result && now - r->finished_at >= limits_.result_ttl) {
+      drop_result_locked(*r);
       dropped.push_back(std::move(r->result));
       r->result_gone = true;
       ++expired_;
     }
   }
-  for (auto it = order_.begin(); it != order_.end() && finished > limits_.max_finished_jobs;) {
-    const auto found = jobs_.find(*it);
-    if (found != jobs_.end() && is_final(found->second->state)) {
-      forgotten.push_back(found->second);
-      jobs_.erase(found);
-      it = order_.erase(it);
-      --finished;
-    } else {
-      ++it;
-    }
-  }
+  evict_locked(newest, forgotten);
   return dropped.size();
 }
 
@@ -424,6 +555,9 @@ RegistrySnapshot JobRegistry::snapshot() const {
   s.submitted = submitted_;
   s.rejected = rejected_;
   s.expired = expired_;
+  s.forgotten = forgotten_;
+  s.finished_bytes = finished_bytes_;
+  s.finished_spill_bytes = finished_spill_bytes_;
   s.step_buckets = step_buckets_;
   s.step_count = step_count_;
   s.step_seconds_sum = step_seconds_sum_;

@@ -5,10 +5,17 @@
 //
 // Thread-safe, HTTP-agnostic and thread-free: request handlers, SSE sessions and workers (all
 // in server/) call in from their own threads. One mutex guards every record; it is held for
-// bookkeeping only, never while running the engine or rendering results, and subscriber
-// notifications run after it is released. A worker only appends to a job's log; each SSE
-// subscriber pulls from it at its own pace (events_after), so a slow client never blocks a
-// worker and costs no memory beyond the log itself.
+// bookkeeping only, never while running the engine, rendering results or touching a spill file,
+// and subscriber notifications run after it is released. A worker only appends to a job's log;
+// each SSE subscriber pulls from it at its own pace (events_after), so a slow client never
+// blocks a worker and costs no memory beyond the log itself.
+//
+// Memory is bounded: a job's metrics rows live in a MetricsLog (api/metrics_log.h; its own lock,
+// taken after the registry's, never the other way round) that keeps at most
+// job_metrics_memory_bytes of them in memory and spills the rest to a file; the log holds only
+// the state/done texts, and a `metrics` event's text is made from its row when read. Finished
+// records are forgotten, oldest first, beyond finished_jobs_bytes (their memory) or
+// finished_jobs_spill_bytes (their spill files).
 
 #include <array>
 #include <atomic>
@@ -21,7 +28,6 @@
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -29,6 +35,7 @@
 
 #include "api/job.h"
 #include "api/job_result.h"
+#include "api/metrics_log.h"
 #include "api/problem.h"
 #include "engine/flow/basis_cache.h"
 #include "engine/flow/flow_run.h"
@@ -71,7 +78,8 @@ inline constexpr std::array<double, 12> kStepSecondsBuckets{0.001, 0.0025, 0.005
 struct RegistrySnapshot {
   std::map<JobState, std::size_t> jobs_by_state;  // every state present, possibly 0
   std::size_t queue_depth = 0, queue_capacity = 0, running = 0;
-  std::uint64_t submitted = 0, rejected = 0, expired = 0;
+  std::uint64_t submitted = 0, rejected = 0, expired = 0, forgotten = 0;
+  std::size_t finished_bytes = 0, finished_spill_bytes = 0;  // what the finished records hold
   std::array<std::uint64_t, kStepSecondsBuckets.size()> step_buckets{};  // cumulative counts
   std::uint64_t step_count = 0;
   double step_seconds_sum = 0;
@@ -80,7 +88,24 @@ struct RegistrySnapshot {
 struct RegistryLimits {
   std::size_t queue_capacity = 16;                    // queued jobs beyond the running ones
   std::chrono::seconds result_ttl{3600};              // results dropped this long after finishing
-  std::size_t max_finished_jobs = 1000;               // oldest finished records forgotten beyond this
+  /// Memory of the finished records kept (status, event texts, metrics rows in memory, result
+  /// surface and its renderings); the oldest finished records are forgotten beyond it.
+  std::size_t finished_jobs_bytes = std::size_t{512} << 20;
+  /// Bytes of the finished records' metrics spill files; the oldest are forgotten beyond it.
+  std::size_t finished_jobs_spill_bytes = std::size_t{1} << 30;
+  /// Metrics rows of one job kept in memory (MetricsRecord, 112 bytes each); older rows spill.
+  std::size_t job_metrics_memory_bytes = std::size_t{4} << 20;
+  /// Where metrics spill files go; empty: a private mkdtemp directory under $TMPDIR, removed
+  /// with the registry. Should be on disk, not tmpfs (there a spill file is memory again).
+  std::string spill_directory;
+
+  RegistryLimits() = default;
+  RegistryLimits(std::size_t queue, std::chrono::seconds ttl) : queue_capacity(queue), result_ttl(ttl) {}
+  /// The former {queue_capacity, result_ttl, max_finished_jobs}: finished records are bounded
+  /// by bytes now, so the count is ignored (kept so that older callers build and keep working).
+  [[deprecated("max_finished_jobs is gone: finished records are bounded by finished_jobs_bytes")]]
+  RegistryLimits(std::size_t queue, std::chrono::seconds ttl, std::size_t /*max_finished_jobs*/)
+      : RegistryLimits(queue, ttl) {}
 };
 
 /// What a worker gets from take_next(): the job to run, its cancel flag and id.
@@ -97,7 +122,13 @@ struct RunOutcome {
   std::string message;
   std::optional<Problem> error;              // for Failed
   std::shared_ptr<JobResult> result;         // for Succeeded
-  std::vector<StepMetrics> history;          // the full history (replaces the observed rows)
+  std::size_t result_bytes = 0;              // memory of `result` (counted in finished_jobs_bytes)
+};
+
+/// A job's metrics rows, read without the registry's lock: rows [0, rows) of `log` have events.
+struct MetricsView {
+  std::shared_ptr<const MetricsLog> log;
+  std::size_t rows = 0;
 };
 
 /// What result() found.
@@ -117,15 +148,22 @@ class JobRegistry {
 
   // --- Clients ---------------------------------------------------------------------------
 
-  /// Queues a job and returns its id, or nullopt when the queue is full or closed (nothing
+  /// Queues a job for `owner` (an opaque identity of the caller, "" without API keys) and
+  /// returns its id (api/random_id.h), or nullopt when the queue is full or closed (nothing
   /// queued is touched). Logs `state: queued`.
-  std::optional<std::string> submit(Job job);
+  std::optional<std::string> submit(Job job, std::string owner = {});
+  /// The owner given at submit, or nullopt for an unknown id.
+  std::optional<std::string> owner(const std::string& id) const;
   /// The status resource (API.md "Job status"), or nullopt for an unknown id.
   std::optional<nlohmann::json> status(const std::string& id) const;
-  /// Status resources, newest first, at most `limit`, only `state` if given.
-  nlohmann::json list(std::size_t limit, std::optional<JobState> state) const;
+  /// Status resources, newest first, at most `limit`, only `state` and only `owner`'s if given.
+  nlohmann::json list(std::size_t limit, std::optional<JobState> state,
+                      const std::optional<std::string>& owner = std::nullopt) const;
   /// The metrics history (step 0, iterations, and after the run the final row), or nullopt.
+  /// A copy of every row: for long histories read metrics() piecewise instead.
   std::optional<std::vector<StepMetrics>> history(const std::string& id) const;
+  /// The metrics rows to read without the registry's lock (MetricsLog::for_each), or nullopt.
+  std::optional<MetricsView> metrics(const std::string& id) const;
   /// Cancel / delete (API.md): a queued job is removed from the queue and cancelled; a running
   /// job's cancel flag is set (the worker stops at the next iteration boundary); a finished
   /// job's result is deleted. Returns the state after the call, nullopt for an unknown id.
@@ -134,7 +172,8 @@ class JobRegistry {
   std::optional<JobState> wait_final(const std::string& id, std::chrono::milliseconds timeout) const;
   ResultLookup result(const std::string& id) const;
 
-  /// Events with id > after (at most max_count), oldest first.
+  /// Events with id > after (at most max_count), oldest first. `metrics` events' texts are made
+  /// from their rows here; a spill file that cannot be read ends the batch as if the job were gone.
   EventBatch events_after(const std::string& id, std::uint64_t after, std::size_t max_count = 512) const;
   /// Blocks until an event with id > after exists, the log is complete, or timeout.
   EventBatch wait_events(const std::string& id, std::uint64_t after, std::chrono::milliseconds timeout,
@@ -153,8 +192,11 @@ class JobRegistry {
   /// The run's cache use (status `cache`), as soon as the flow has its topology.
   void on_cache(const std::string& id, const CacheUse& use);
   /// One metrics row: history, last_metrics, progress, the step-time histogram, a `metrics` event.
+  /// Ignored once the job is final. Throws std::system_error when the row cannot be spilled
+  /// (the run then fails; nothing is lost or kept beyond the budget).
   void on_metrics(const std::string& id, const StepMetrics& m);
-  /// Final state, `state` and `done` events; the log is complete afterwards.
+  /// Final state, `state` and `done` events; the log is complete afterwards. The record now
+  /// counts against the finished budgets: older finished records beyond them are forgotten.
   void finish(const std::string& id, RunOutcome outcome);
 
   // --- Server ----------------------------------------------------------------------------
@@ -164,8 +206,9 @@ class JobRegistry {
   bool closed() const;
   /// Sets the cancel flag of every running job.
   void cancel_running();
-  /// Drops results older than the TTL (410 afterwards) and forgets the oldest finished jobs
-  /// beyond max_finished_jobs. Returns the number of results dropped.
+  /// Drops results older than the TTL (410 afterwards), counts the renderings made since, and
+  /// forgets the oldest finished jobs (by submission) beyond the byte budgets, never the one
+  /// that finished last (finish() does the same as each job ends). Returns the number of results dropped.
   std::size_t sweep(Clock::time_point now = Clock::now());
   RegistrySnapshot snapshot() const;
   std::size_t running() const;
@@ -179,6 +222,15 @@ class JobRegistry {
   void set_state_locked(Record& r, JobState s);
   void notify(const std::string& id);
   std::string new_id_locked();
+  /// Adds a record that became final to the finished totals.
+  void count_finished_locked(Record& r);
+  /// Changes a finished record's counted bytes by `delta` (its result dropped, renderings made).
+  void recount_locked(Record& r, std::ptrdiff_t delta);
+  /// Uncounts the result's bytes before it is dropped.
+  void drop_result_locked(Record& r);
+  /// Forgets the oldest finished records while a budget is exceeded, never `keep`; they are
+  /// moved to `forgotten` so that they are destroyed (files removed) after the lock is released.
+  void evict_locked(const Record* keep, std::vector<std::shared_ptr<Record>>& forgotten);
 
   const RegistryLimits limits_;
   mutable std::mutex mutex_;
@@ -187,11 +239,12 @@ class JobRegistry {
   std::deque<std::string> order_;             // ids, oldest first (for list and eviction)
   std::deque<std::string> queue_;             // queued ids, FIFO
   bool closed_ = false;
-  std::uint64_t submitted_ = 0, rejected_ = 0, expired_ = 0, next_token_ = 1;
+  std::uint64_t submitted_ = 0, rejected_ = 0, expired_ = 0, forgotten_ = 0, next_token_ = 1;
+  std::size_t finished_bytes_ = 0, finished_spill_bytes_ = 0;  // running totals of final records
+  const std::shared_ptr<SpillDirectory> spill_directory_;
   std::array<std::uint64_t, kStepSecondsBuckets.size()> step_buckets_{};
   std::uint64_t step_count_ = 0;
   double step_seconds_sum_ = 0;
-  std::mt19937_64 rng_;
 };
 
 }  // namespace subflow

@@ -7,6 +7,20 @@
 #include "engine/mesh/build_topology.h"
 
 namespace subflow {
+namespace {
+
+/// Memory of a result's surface (JobResult keeps the topology and the control points): the
+/// topology's per-face, per-half-edge, per-edge and per-vertex arrays (engine/mesh/topology.h)
+/// and 3 doubles per point. An estimate from the sizes, cheap to make; renderings are counted
+/// by the registry as they are made.
+std::size_t surface_bytes(const Topology& t, const Points& X) {
+  const auto F = static_cast<std::size_t>(t.num_faces()), H = static_cast<std::size_t>(t.num_halfedges()),
+             E = static_cast<std::size_t>(t.num_edges()), V = static_cast<std::size_t>(t.num_vertices());
+  return sizeof(Topology) + F * (sizeof(Face) + 2 * sizeof(int)) + H * 5 * sizeof(int) + E * (2 * sizeof(int) + 2 + sizeof(int)) +
+         V * (sizeof(VertexKind) + 2 + 2 * sizeof(int)) + static_cast<std::size_t>(X.size()) * sizeof(double);
+}
+
+}  // namespace
 
 void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, const RunSettings& settings) {
   const Job& job = *ticket.job;
@@ -39,10 +53,11 @@ void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, 
       default: {
         outcome.state = JobState::Succeeded;
         nlohmann::json extras = result_extras(job, result);
+        outcome.result_bytes = surface_bytes(topology, result.X) + extras.dump().size();
         outcome.result = std::make_shared<JobResult>(topology, result.X, job.name, std::move(extras));
       }
     }
-    outcome.history = std::move(result.history);
+    // result.history is dropped here: the registry already has every row (context.observer).
   } catch (const InvalidInputError& e) {
     outcome.state = JobState::Failed;
     outcome.error = unsupported_option(e.pointer(), e.what());

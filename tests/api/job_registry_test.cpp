@@ -124,7 +124,7 @@ TEST(JobRegistry, JobThreadsRunTheSameFlow) {
 }
 
 TEST(JobRegistry, BoundedFifoQueueRefusesWhenFullAndLosesNothing) {
-  JobRegistry registry({2, std::chrono::seconds(60), 100});
+  JobRegistry registry(RegistryLimits(2, std::chrono::seconds(60)));
   const auto a = registry.submit(small_job("a"));
   const auto b = registry.submit(small_job("b"));
   EXPECT_FALSE(registry.submit(small_job("c")));
@@ -181,8 +181,8 @@ TEST(JobRegistry, ListNewestFirstWithLimitAndState) {
   EXPECT_EQ(cancelled[0].at("id"), *b);
 }
 
-TEST(JobRegistry, SweepExpiresResultsAfterTtlAndForgetsOldJobs) {
-  JobRegistry registry({4, std::chrono::seconds(10), 2});
+TEST(JobRegistry, SweepExpiresResultsAfterTtl) {
+  JobRegistry registry(RegistryLimits(4, std::chrono::seconds(10)));
   BasisCache cache(64u << 20);
   std::vector<std::string> ids;
   for (int i = 0; i < 3; ++i) {
@@ -190,12 +190,13 @@ TEST(JobRegistry, SweepExpiresResultsAfterTtlAndForgetsOldJobs) {
     run_job(registry, *registry.take_next(), cache, {});
   }
   EXPECT_EQ(registry.sweep(JobRegistry::Clock::now()), 0u);
-  EXPECT_FALSE(registry.status(ids[0]));  // beyond max_finished_jobs = 2
-  EXPECT_EQ(registry.result(ids[1]).kind, ResultLookup::Kind::Ready);
-  EXPECT_EQ(registry.sweep(JobRegistry::Clock::now() + std::chrono::seconds(11)), 2u);
+  EXPECT_EQ(registry.result(ids[0]).kind, ResultLookup::Kind::Ready);
+  const std::size_t with_results = registry.snapshot().finished_bytes;
+  EXPECT_EQ(registry.sweep(JobRegistry::Clock::now() + std::chrono::seconds(11)), 3u);
   EXPECT_EQ(registry.result(ids[1]).kind, ResultLookup::Kind::Expired);
   EXPECT_EQ(registry.status(ids[1])->at("state"), "succeeded");
-  EXPECT_EQ(registry.snapshot().expired, 2u);
+  EXPECT_EQ(registry.snapshot().expired, 3u);
+  EXPECT_LT(registry.snapshot().finished_bytes, with_results);  // the surfaces are no longer counted
 }
 
 TEST(JobRegistry, SubscribersAreNotifiedAndWaitersWake) {
