@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "api/job_runner.h"
+#include "api/query_params.h"
 #include "api/static_site.h"
 #include "engine/core/text.h"
 #include "engine/flow/metrics_csv.h"
@@ -24,15 +25,6 @@ Response method_not_allowed(const Request& request, std::string allow) {
   Response r = problem_response(make_problem(405, "method-not-allowed", "Method not allowed",
                                              request.method + " is not allowed on " + request.path + " (allowed: " + allow + ")"));
   r.set_header("Allow", allow);
-  return r;
-}
-
-Response invalid_query(const std::string& parameter, const std::string& detail) {
-  Problem p = make_problem(400, "invalid-query", "Invalid query parameter", detail);
-  Response r = problem_response(p);
-  json body = p.to_json();
-  body["parameter"] = escape_bytes(parameter);
-  r.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
   return r;
 }
 
@@ -63,6 +55,14 @@ std::optional<T> parse_number(const std::string& s) {
   return v;
 }
 
+std::vector<std::string> all_keys(const ServiceSettings& s) {
+  std::vector<std::string> keys;
+  for (const std::string& k : s.api_keys)
+    if (!k.empty()) keys.push_back(k);
+  if (!s.api_key.empty()) keys.push_back(s.api_key);
+  return keys;
+}
+
 /// Constant-time comparison of the API key (no early exit on the first differing byte).
 bool same_secret(const std::string& a, const std::string& b) {
   unsigned char diff = a.size() == b.size() ? 0 : 1;
@@ -91,18 +91,24 @@ then start <code>subflow serve --web-root web/dist</code> (also <code>SUBFLOW_WE
 }  // namespace
 
 ApiService::ApiService(JobRegistry& registry, BasisCache& cache, ServiceSettings settings)
-    : registry_(registry), cache_(cache), settings_(std::move(settings)) {}
+    : registry_(registry), cache_(cache), settings_(std::move(settings)), keys_(all_keys(settings_)) {}
 
 std::string ApiService::sse_frame(const JobEvent& event) {
   return "id: " + std::to_string(event.id) + "\nevent: " + event.type + "\ndata: " + event.data + "\n\n";
 }
 
-bool ApiService::authorized(const Request& request) const {
-  if (settings_.api_key.empty()) return true;
+std::optional<std::string> ApiService::caller(const Request& request) const {
+  if (keys_.empty()) return "";
   const std::string auth = request.header("authorization");
   constexpr std::string_view kBearer = "bearer ";
-  if (auth.size() <= kBearer.size() || lower(auth.substr(0, kBearer.size())) != kBearer) return false;
-  return same_secret(auth.substr(kBearer.size()), settings_.api_key);
+  if (auth.size() <= kBearer.size() || lower(auth.substr(0, kBearer.size())) != kBearer) return std::nullopt;
+  const std::string presented = auth.substr(kBearer.size());
+  // Every key is compared, whichever matches, so the time says nothing about which or how many.
+  std::size_t match = keys_.size();
+  for (std::size_t i = 0; i < keys_.size(); ++i)
+    if (same_secret(presented, keys_[i])) match = i;
+  if (match == keys_.size()) return std::nullopt;
+  return "key-" + std::to_string(match);  // the job's owner: an index, never the key itself
 }
 
 void ApiService::add_cors(const Request& request, Response& response) const {
@@ -124,7 +130,7 @@ Response ApiService::handle(const Request& request) const {
       response.set_header("Access-Control-Allow-Headers", "Authorization, Content-Type, Last-Event-ID");
       response.set_header("Access-Control-Max-Age", "600");
       response.set_header("Allow", "GET, HEAD, POST, DELETE, OPTIONS");
-    } else if ((request.path == "/v1" || request.path.rfind("/v1/", 0) == 0) && !authorized(request)) {
+    } else if ((request.path == "/v1" || request.path.rfind("/v1/", 0) == 0) && !caller(request)) {
       response = problem_response(make_problem(401, "unauthorized", "Unauthorized",
                                                "this server needs an API key: send Authorization: Bearer KEY"));
       response.set_header("WWW-Authenticate", "Bearer realm=\"subflow\"");
@@ -224,7 +230,10 @@ Response ApiService::submit(const Request& request) const {
                                              std::to_string(settings_.max_body_bytes)));
   Job job = parse_job_text(request.body);  // ProblemError → 400 / 422
   check_flow_available(job);               // 422 at /flow/type for flows this build lacks
-  const auto id = registry_.submit(std::move(job));
+  if (job.flow.type != FlowType::None && job.flow.max_steps > settings_.max_steps)
+    return problem_response(unsupported_option("/flow/max_steps", "max_steps is at most " + std::to_string(settings_.max_steps) +
+                                                                      " on this server, not " + std::to_string(job.flow.max_steps)));
+  const auto id = registry_.submit(std::move(job), caller(request).value_or(""));
   if (!id) {
     if (registry_.closed())
       return problem_response(make_problem(503, "shutting-down", "Shutting down", "the server is not accepting jobs"));
@@ -240,6 +249,7 @@ Response ApiService::submit(const Request& request) const {
 }
 
 Response ApiService::list(const Request& request) const {
+  if (auto unknown = reject_unknown_params(request, {"limit", "state"})) return std::move(*unknown);
   std::size_t limit = 50;
   if (const auto v = request.param("limit")) {
     const auto n = parse_number<std::size_t>(*v);
@@ -251,11 +261,16 @@ Response ApiService::list(const Request& request) const {
     state = job_state_from_string(*v);
     if (!state) return invalid_query("state", "state is queued, running, succeeded, failed or cancelled, not '" + *v + "'");
   }
-  return json_response(200, json{{"jobs", registry_.list(limit, state)}}.dump());
+  // With API keys a caller lists only its own jobs; without, owner "" is everyone's.
+  return json_response(200, json{{"jobs", registry_.list(limit, state, caller(request).value_or(""))}}.dump());
 }
 
 Response ApiService::job_route(const Request& request, const std::string& id, const std::string& tail) const {
   const std::string& method = request.method;
+  // Another key's job is answered exactly like an unknown id (404, not 403): a caller learns
+  // nothing of jobs that are not its own. The owner never changes, so one check here covers
+  // every route below, result() included.
+  if (registry_.owner(id) != caller(request)) return not_found("no job " + id);
   if (tail.empty()) {
     if (method == "GET") {
       const auto status = registry_.status(id);
@@ -274,7 +289,7 @@ Response ApiService::job_route(const Request& request, const std::string& id, co
   }
   if (method != "GET") return method_not_allowed(request, "GET");
   if (tail == "events") {
-    if (!registry_.status(id)) return not_found("no job " + id);
+    if (auto unknown = reject_unknown_params(request, {"last_event_id"})) return std::move(*unknown);
     std::uint64_t after = 0;
     std::string last = request.header("last-event-id");
     if (last.empty()) last = request.param("last_event_id").value_or("");
@@ -287,18 +302,25 @@ Response ApiService::job_route(const Request& request, const std::string& id, co
     return r;
   }
   if (tail == "metrics") {
-    const auto history = registry_.history(id);
-    if (!history) return not_found("no job " + id);
+    if (auto unknown = reject_unknown_params(request, {"format"})) return std::move(*unknown);
     const std::string format = request.param("format").value_or("json");
+    if (format != "json" && format != "csv") return invalid_query("format", "format is json or csv, not '" + quote_excerpt(format) + "'");
+    const auto view = registry_.metrics(id);
+    if (!view) return not_found("no job " + id);
+    // Row by row from memory and the spill file: a long history is never copied whole.
+    std::string body;
     if (format == "csv") {
-      std::ostringstream csv;
-      write_metrics_csv(csv, *history);
-      return text_response("text/csv; charset=utf-8", csv.str());
+      body = metrics_csv_header() + "\n";
+      view->log->for_each(0, view->rows, [&](const StepMetrics& m) { body += metrics_csv_row(m) + "\n"; });
+      return text_response("text/csv; charset=utf-8", std::move(body));
     }
-    if (format != "json") return invalid_query("format", "format is json or csv, not '" + format + "'");
-    json rows = json::array();
-    for (const StepMetrics& m : *history) rows.push_back(metrics_event_json(m));
-    return json_response(200, rows.dump());
+    body = "[";
+    view->log->for_each(0, view->rows, [&](const StepMetrics& m) {
+      if (body.size() > 1) body += ',';
+      body += metrics_event_json(m).dump();
+    });
+    body += ']';
+    return json_response(200, std::move(body));
   }
   if (tail == "result") return result(request, id);
   return not_found("no resource at " + request.path);
@@ -360,13 +382,19 @@ Response ApiService::info() const {
                      {"job_threads", settings_.job_threads},
                      {"flows", flows},
                      {"formats", {"glb", "gltf", "obj"}},
-                     {"auth_required", !settings_.api_key.empty()},
+                     {"auth_required", !keys_.empty()},
                      {"limits",
                       {{"queue_capacity", registry_.limits().queue_capacity},
                        {"max_body_bytes", settings_.max_body_bytes},
                        {"job_time_limit_seconds", settings_.job_time_limit.count()},
                        {"result_ttl_seconds", registry_.limits().result_ttl.count()},
                        {"basis_cache_bytes", cache_.byte_limit()},
+                       {"finished_jobs_bytes", registry_.limits().finished_jobs_bytes},
+                       {"finished_jobs_spill_bytes", registry_.limits().finished_jobs_spill_bytes},
+                       {"job_metrics_memory_bytes", registry_.limits().job_metrics_memory_bytes},
+                       {"max_steps", settings_.max_steps},
+                       // "api-keys": jobs are visible to the key that made them only.
+                       {"auth", keys_.empty() ? "none" : "api-keys"},
                        {"max_level", 6}}}};
   return json_response(200, body.dump());
 }
@@ -392,6 +420,12 @@ std::string ApiService::prometheus_text() const {
   o << "subflow_jobs_rejected_total " << s.rejected << '\n';
   family("subflow_results_expired_total", "counter", "Results dropped after their time-to-live.");
   o << "subflow_results_expired_total " << s.expired << '\n';
+  family("subflow_jobs_forgotten_total", "counter", "Finished jobs forgotten to keep the registry within its byte budgets.");
+  o << "subflow_jobs_forgotten_total " << s.forgotten << '\n';
+  family("subflow_finished_jobs_bytes", "gauge", "Memory held by the finished jobs' records (status, events, metrics, results).");
+  o << "subflow_finished_jobs_bytes " << s.finished_bytes << '\n';
+  family("subflow_finished_jobs_spill_bytes", "gauge", "Bytes of the finished jobs' metrics spill files.");
+  o << "subflow_finished_jobs_spill_bytes " << s.finished_spill_bytes << '\n';
   family("subflow_queue_depth", "gauge", "Jobs waiting for a worker.");
   o << "subflow_queue_depth " << s.queue_depth << '\n';
   family("subflow_queue_capacity", "gauge", "Queue places.");

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstddef>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,7 +22,16 @@ struct ServiceSettings {
   std::size_t job_threads = 1;  // threads of each job's per-step loops (reported by /v1/info)
   std::size_t max_body_bytes = 16u << 20;
   std::chrono::seconds job_time_limit{0};  // 0: none (reported by /v1/info)
-  std::string api_key;                     // non-empty: every /v1 call needs "Authorization: Bearer KEY"
+  /// API keys; with any, every /v1 call needs "Authorization: Bearer KEY" with one of them, and
+  /// a job belongs to the key that submitted it: another key's job answers 404 on every
+  /// /v1/jobs/{id} route and is not listed. Without keys every caller sees every job.
+  std::vector<std::string> api_keys;
+  /// One more key (the former single-key setting, which server_config still fills): counted as
+  /// the last of api_keys when non-empty.
+  std::string api_key;
+  /// Largest flow.max_steps a job may ask for (422 at /flow/max_steps beyond): with the metrics
+  /// spill this bounds a job's history (112 bytes a row on disk) whatever its tolerance.
+  int max_steps = 1'000'000;
   std::vector<std::string> cors_origins;   // allowed Origins; "*" allows any
   int retry_after_seconds = 5;             // Retry-After of 503 queue-full
   /// DELETE of a running job waits this long for it to stop (then answers 202).
@@ -56,11 +66,14 @@ class ApiService {
   Response result(const Request& request, const std::string& id) const;
   Response info() const;
   void add_cors(const Request& request, Response& response) const;
-  bool authorized(const Request& request) const;
+  /// Who calls: "" without API keys, "key-N" (N: the index of the key presented) with them,
+  /// nullopt when keys are configured and none matches. Compares with every key in constant time.
+  std::optional<std::string> caller(const Request& request) const;
 
   JobRegistry& registry_;
   BasisCache& cache_;
   const ServiceSettings settings_;
+  const std::vector<std::string> keys_;  // api_keys and api_key
 };
 
 }  // namespace subflow

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "api/job_runner.h"
+#include "api/query_params.h"
 
 namespace subflow {
 namespace {
@@ -12,7 +13,7 @@ using nlohmann::json;
 const std::string kQuad = R"({"name":"quad","mesh":{"vertices":[[0,0,0],[1,0,0],[1,1,0],[0,1,0]],"faces":[[0,1,2,3]]}})";
 
 struct Service {
-  JobRegistry registry{RegistryLimits{2, std::chrono::seconds(60), 100}};
+  JobRegistry registry{RegistryLimits(2, std::chrono::seconds(60))};
   BasisCache cache{64u << 20};
   ApiService api;
   explicit Service(ServiceSettings s = {}) : api(registry, cache, with_docs(std::move(s))) {}
@@ -31,8 +32,8 @@ struct Service {
     r.body = std::move(body);
     return api.handle(r);
   }
-  std::string post(const std::string& body = kQuad) {
-    const Response r = call("POST", "/v1/jobs", body);
+  std::string post(const std::string& body = kQuad, std::map<std::string, std::string> headers = {}) {
+    const Response r = call("POST", "/v1/jobs", body, std::move(headers));
     EXPECT_EQ(r.status, 202) << r.body;
     return json::parse(r.body).at("id");
   }
@@ -166,7 +167,7 @@ TEST(Routes, EventsRouteAsksForAStreamFromLastEventId) {
 
 TEST(Routes, ApiKeyGuardsV1Only) {
   ServiceSettings settings;
-  settings.api_key = "s3cret";
+  settings.api_keys = {"s3cret"};
   Service s(settings);
   EXPECT_EQ(s.call("GET", "/v1/jobs").status, 401);
   EXPECT_EQ(s.call("GET", "/v1/jobs", "", {{"authorization", "Bearer wrong"}}).status, 401);
@@ -241,6 +242,183 @@ TEST(Routes, BytesThatAreNotUtf8AreEscapedInProblemsNotThrown) {
   const Response media = s.call("POST", "/v1/jobs", kQuad, {{"content-type", "text/\xff"}});
   EXPECT_EQ(media.status, 415);
   EXPECT_NO_THROW((void)json::parse(media.body)) << media.body;
+}
+
+// --- Issue 14: ownership, query parameters, limits -------------------------------------------
+
+std::map<std::string, std::string> bearer(const std::string& key) { return {{"authorization", "Bearer " + key}}; }
+
+// Issue 14, reproducer: GET /v1/jobs listed every client's jobs, and any client could read or
+// delete a job whose id it knew. With keys, a job belongs to the key that made it.
+TEST(Routes, AJobBelongsToTheKeyThatMadeIt) {
+  ServiceSettings settings;
+  settings.api_keys = {"alice-key", "bob-key"};
+  Service s(settings);
+  const auto alice = bearer("alice-key"), bob = bearer("bob-key");
+  const std::string id = s.post(kQuad, alice);
+  const std::string base = "/v1/jobs/" + id;
+  const Response unknown = s.call("GET", "/v1/jobs/00000000000000000000000000000000", "", bob);
+  // Another key's job is exactly an unknown one: 404 with the same problem, on every route.
+  for (const auto& [method, tail] : std::vector<std::pair<std::string, std::string>>{
+           {"GET", ""}, {"DELETE", ""}, {"GET", "/events"}, {"GET", "/metrics"}, {"GET", "/metrics?format=csv"},
+           {"GET", "/result"}, {"HEAD", ""}, {"PUT", ""}, {"GET", "/nothing"}}) {
+    const Response r = s.call(method, base + tail, "", bob);
+    EXPECT_EQ(r.status, 404) << method << " " << tail << ": " << r.body;
+    EXPECT_FALSE(r.stream) << tail;
+    if (method != "HEAD") {
+      json p = body_of(r), q = body_of(unknown);
+      p.erase("detail");  // names the id asked for
+      q.erase("detail");
+      EXPECT_EQ(p, q) << tail;
+      EXPECT_EQ(body_of(r).at("detail"), "no job " + id);
+    }
+  }
+  EXPECT_EQ(s.registry.status(id)->at("state"), "queued");  // bob's DELETE did nothing
+  EXPECT_TRUE(body_of(s.call("GET", "/v1/jobs", "", bob)).at("jobs").empty());
+  const json mine = body_of(s.call("GET", "/v1/jobs", "", alice)).at("jobs");
+  ASSERT_EQ(mine.size(), 1u);
+  EXPECT_EQ(mine[0].at("id"), id);
+  EXPECT_EQ(s.call("GET", base, "", alice).status, 200);
+  EXPECT_TRUE(s.call("GET", base + "/events", "", alice).stream);
+  const std::string bobs = s.post(kQuad, bob);
+  EXPECT_EQ(body_of(s.call("GET", "/v1/jobs", "", bob)).at("jobs").size(), 1u);
+  EXPECT_EQ(s.call("GET", "/v1/jobs/" + bobs, "", alice).status, 404);
+  // The status never carries the key (nor anything else that names it).
+  const std::string status = s.call("GET", base, "", alice).body;
+  EXPECT_EQ(status.find("alice-key"), std::string::npos);
+  EXPECT_EQ(status.find("owner"), std::string::npos);
+  s.run_one();
+  EXPECT_EQ(s.call("GET", base + "/result", "", bob).status, 404);
+  EXPECT_EQ(s.call("GET", base + "/result", "", alice).status, 200);
+  EXPECT_EQ(s.call("DELETE", base, "", alice).status, 200);
+  EXPECT_EQ(s.call("GET", base + "/result", "", alice).status, 410);
+}
+
+TEST(Routes, WithoutKeysEveryCallerSeesEveryJobAndTheSingleKeyStillWorks) {
+  Service open;
+  const std::string id = open.post();
+  EXPECT_EQ(open.call("GET", "/v1/jobs/" + id, "", bearer("anything")).status, 200);
+  EXPECT_EQ(body_of(open.call("GET", "/v1/jobs")).at("jobs").size(), 1u);
+  ServiceSettings legacy;
+  legacy.api_key = "one";  // what server_config still sets: one more key
+  legacy.api_keys = {"two"};
+  Service s(legacy);
+  const std::string a = s.post(kQuad, bearer("one"));
+  EXPECT_EQ(s.call("GET", "/v1/jobs/" + a, "", bearer("one")).status, 200);
+  EXPECT_EQ(s.call("GET", "/v1/jobs/" + a, "", bearer("two")).status, 404);
+  EXPECT_EQ(s.call("GET", "/v1/jobs", "", bearer("three")).status, 401);
+  EXPECT_EQ(s.call("GET", "/v1/jobs", "", bearer("on")).status, 401);
+  EXPECT_EQ(s.call("GET", "/v1/jobs", "", bearer("onex")).status, 401);
+}
+
+// Issue 14, reproducer: ?fromat=obj returned glb; unknown parameters were ignored.
+TEST(Routes, UnknownQueryParametersAreRefusedWithASuggestion) {
+  Service s;
+  const std::string id = s.post();
+  const std::string base = "/v1/jobs/" + id;
+  auto expect_unknown = [&](const std::string& target, const std::string& parameter, const std::string& suggestion) {
+    const Response r = s.call("GET", target);
+    ASSERT_EQ(r.status, 400) << target << ": " << r.body;
+    const json p = body_of(r);
+    EXPECT_EQ(p.at("type"), "https://subflow.dev/problems/invalid-query");
+    EXPECT_EQ(p.at("parameter"), parameter) << target;
+    const std::string detail = p.at("detail");
+    EXPECT_NE(detail.find("'" + parameter + "'"), std::string::npos) << detail;
+    if (suggestion.empty()) EXPECT_EQ(detail.find("did you mean"), std::string::npos) << detail;
+    else EXPECT_NE(detail.find("did you mean '" + suggestion + "'"), std::string::npos) << detail;
+  };
+  expect_unknown("/v1/jobs?limt=5", "limt", "limit");
+  expect_unknown("/v1/jobs?limit=5&sate=queued", "sate", "state");
+  expect_unknown("/v1/jobs?colour=red", "colour", "");
+  expect_unknown(base + "/metrics?fromat=csv", "fromat", "format");
+  expect_unknown(base + "/metrics?formats=csv", "formats", "format");
+  expect_unknown(base + "/events?last_event=3", "last_event", "last_event_id");
+  expect_unknown(base + "/events?x=1", "x", "");
+  EXPECT_EQ(s.call("GET", "/v1/jobs?limit=5&state=queued").status, 200);
+  EXPECT_EQ(s.call("GET", base + "/metrics?format=csv").status, 200);
+  EXPECT_EQ(s.call("GET", base + "/metrics?format=xml").status, 400);
+  EXPECT_TRUE(s.call("GET", base + "/events?last_event_id=1").stream);
+  // A name that is not UTF-8 is escaped, not thrown.
+  const Response bad = s.call("GET", "/v1/jobs?%ff=1");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_TRUE(json::accept(bad.body)) << bad.body;
+}
+
+TEST(QueryParams, HelperForOtherRoutes) {
+  Request r;
+  r.query = {{"fromat", "obj"}, {"level", "2"}};
+  const auto refused = reject_unknown_params(r, {"format", "surface", "level"});
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 400);
+  EXPECT_EQ(body_of(*refused).at("parameter"), "fromat");
+  EXPECT_NE(body_of(*refused).at("detail").get<std::string>().find("did you mean 'format'"), std::string::npos);
+  r.query = {{"format", "obj"}, {"level", "2"}};
+  EXPECT_FALSE(reject_unknown_params(r, {"format", "surface", "level"}));
+  EXPECT_EQ(closest_name("levle", {"format", "surface", "level"}), "level");
+  EXPECT_EQ(closest_name("surfaces", {"format", "surface", "level"}), "surface");
+  EXPECT_FALSE(closest_name("colour", {"format", "surface", "level"}));
+  EXPECT_FALSE(closest_name("l", {"format", "surface", "level"}));
+  EXPECT_FALSE(closest_name(std::string(1000, 'a'), {"format"}));
+  r.query = {{"anything", ""}};
+  EXPECT_NE(body_of(*reject_unknown_params(r, {})).at("detail").get<std::string>().find("takes no query parameters"),
+            std::string::npos);
+}
+
+TEST(Routes, MaxStepsAboveTheServerLimitIsRefused) {
+  ServiceSettings settings;
+  settings.max_steps = 1000;
+  Service s(settings);
+  json job = json::parse(kQuad);
+  job["flow"] = {{"type", "mean_curvature"}, {"max_steps", 1001}};
+  const Response r = s.call("POST", "/v1/jobs", job.dump());
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(body_of(r).at("pointer"), "/flow/max_steps");
+  EXPECT_NE(body_of(r).at("detail").get<std::string>().find("1000"), std::string::npos);
+  job["flow"]["max_steps"] = 1000;
+  EXPECT_EQ(s.call("POST", "/v1/jobs", job.dump()).status, 202);
+  job["flow"] = {{"type", "mean_curvature"}, {"max_steps", 2147483647}, {"tolerance", 1e-300}};
+  EXPECT_EQ(Service().call("POST", "/v1/jobs", job.dump()).status, 422);  // the default limit, 1,000,000
+}
+
+TEST(Routes, InfoReportsEveryLimit) {
+  ServiceSettings settings;
+  settings.api_keys = {"k"};
+  Service keyed(settings);
+  const json limits = body_of(keyed.call("GET", "/v1/info", "", bearer("k"))).at("limits");
+  EXPECT_EQ(limits.at("finished_jobs_bytes"), keyed.registry.limits().finished_jobs_bytes);
+  EXPECT_EQ(limits.at("finished_jobs_spill_bytes"), keyed.registry.limits().finished_jobs_spill_bytes);
+  EXPECT_EQ(limits.at("job_metrics_memory_bytes"), 4u << 20);
+  EXPECT_EQ(limits.at("max_steps"), 1000000);
+  EXPECT_EQ(limits.at("auth"), "api-keys");
+  EXPECT_EQ(body_of(Service().call("GET", "/v1/info")).at("limits").at("auth"), "none");
+  const std::string prom = keyed.call("GET", "/metrics").body;
+  for (const char* family : {"subflow_finished_jobs_bytes ", "subflow_finished_jobs_spill_bytes ", "subflow_jobs_forgotten_total "})
+    EXPECT_NE(prom.find(family), std::string::npos) << family;
+}
+
+// Issue 14, reproducer 3 through the routes: a 200k-step history (synthetic rows) holds at most
+// the per-job budget in memory and the CSV and JSON still have every row.
+TEST(Routes, LongHistoryIsServedWholeFromMemoryAndSpill) {
+  Service s;
+  const std::string id = s.post();
+  s.registry.take_next();
+  const int n = 200'000;
+  for (int i = 0; i < n; ++i) {
+    StepMetrics m;
+    m.step = i;
+    m.time = 1e-3 * i;
+    s.registry.on_metrics(id, m);
+  }
+  const auto view = *s.registry.metrics(id);
+  EXPECT_LE(view.log->memory_bytes(), s.registry.limits().job_metrics_memory_bytes);
+  EXPECT_GT(view.log->spilled_bytes(), 0u);
+  const Response csv = s.call("GET", "/v1/jobs/" + id + "/metrics?format=csv");
+  ASSERT_EQ(csv.status, 200);
+  EXPECT_EQ(static_cast<int>(std::count(csv.body.begin(), csv.body.end(), '\n')), n + 1);
+  EXPECT_NE(csv.body.find("\n199999,"), std::string::npos);
+  const json rows = body_of(s.call("GET", "/v1/jobs/" + id + "/metrics"));
+  ASSERT_EQ(rows.size(), static_cast<std::size_t>(n));
+  for (int i : {0, 1, 65535, 123456, n - 1}) EXPECT_EQ(rows[i].at("step"), i);
 }
 
 }  // namespace
