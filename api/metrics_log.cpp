@@ -20,6 +20,12 @@ static_assert(sizeof(MetricsRecord) == 112, "12 doubles and 4 32-bit fields, no 
 
 /// Rows read from the file per pread in for_each (448 KiB): few system calls, little memory.
 constexpr std::size_t kReadChunkRows = 4096;
+/// Rows of one memory chunk at most (56 KiB: below glibc's mmap threshold, so a chunk freed by
+/// a spill is reused by the next one instead of being mapped and unmapped).
+constexpr std::size_t kMaxChunkRows = 512;
+
+/// Memory rows a budget allows, at least 2.
+std::size_t budget_rows(std::size_t budget) { return std::max<std::size_t>(2, budget / sizeof(MetricsRecord)); }
 
 [[noreturn]] void throw_errno(const std::string& what) { throw std::system_error(errno, std::generic_category(), what); }
 
@@ -104,7 +110,9 @@ std::pair<int, std::string> SpillDirectory::create_file() {
 // --- MetricsLog ----------------------------------------------------------------------------
 
 MetricsLog::MetricsLog(std::size_t memory_budget, std::shared_ptr<SpillDirectory> directory)
-    : memory_rows_limit_(std::max<std::size_t>(2, memory_budget / sizeof(MetricsRecord))), directory_(std::move(directory)) {}
+    : chunk_rows_(std::clamp<std::size_t>(budget_rows(memory_budget) / 2, 1, kMaxChunkRows)),
+      max_chunks_(budget_rows(memory_budget) / chunk_rows_),
+      directory_(std::move(directory)) {}
 
 MetricsLog::~MetricsLog() {
   if (fd_ < 0) return;
@@ -114,29 +122,45 @@ MetricsLog::~MetricsLog() {
 
 void MetricsLog::append(const StepMetrics& m) {
   std::lock_guard lock(mutex_);
-  if (memory_.size() >= memory_rows_limit_) spill_locked(memory_rows_limit_ / 2);
-  // Grow by doubling, but never beyond the limit: the allocation is what memory_bytes() reports.
-  if (memory_.size() == memory_.capacity())
-    memory_.reserve(std::min(memory_rows_limit_, std::max<std::size_t>(16, 2 * memory_.capacity())));
-  memory_.push_back(MetricsRecord::from(m));
+  if (chunks_.empty() || chunks_.back().size() == chunk_rows_) {
+    // The last chunk is full (or there is none): a new one, after a spill if at the limit.
+    if (chunks_.size() == max_chunks_) spill_locked(std::max<std::size_t>(1, max_chunks_ / 2));
+    chunks_.emplace_back().reserve(std::min<std::size_t>(16, chunk_rows_));
+  }
+  Chunk& last = chunks_.back();
+  if (last.size() == last.capacity()) last.reserve(std::min(chunk_rows_, 2 * last.capacity()));
+  last.push_back(MetricsRecord::from(m));
+  ++size_;
 }
 
-void MetricsLog::spill_locked(std::size_t rows) {
+void MetricsLog::spill_locked(std::size_t chunks) {
   if (fd_ < 0) std::tie(fd_, file_) = directory_->create_file();
-  const char* bytes = reinterpret_cast<const char*>(memory_.data());
-  std::size_t left = rows * sizeof(MetricsRecord);
   // The file ends at exactly spilled_ rows (a failed write is retried from there: pwrite, not write).
   off_t at = static_cast<off_t>(spilled_ * sizeof(MetricsRecord));
-  while (left > 0) {
-    const ssize_t n = ::pwrite(fd_, bytes, left, at);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw_errno("cannot write the metrics spill file " + file_);
-    bytes += n;
-    at += n;
-    left -= static_cast<std::size_t>(n);
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const char* bytes = reinterpret_cast<const char*>(chunks_[c].data());  // full: only the last one fills
+    std::size_t left = chunk_rows_ * sizeof(MetricsRecord);
+    while (left > 0) {
+      const ssize_t n = ::pwrite(fd_, bytes, left, at);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) throw_errno("cannot write the metrics spill file " + file_);
+      bytes += n;
+      at += n;
+      left -= static_cast<std::size_t>(n);
+    }
   }
-  memory_.erase(memory_.begin(), memory_.begin() + static_cast<std::ptrdiff_t>(rows));
-  spilled_ += rows;
+  chunks_.erase(chunks_.begin(), chunks_.begin() + static_cast<std::ptrdiff_t>(chunks));
+  spilled_ += chunks * chunk_rows_;
+}
+
+void MetricsLog::copy_memory_locked(std::size_t first, std::size_t count, MetricsRecord* out) const {
+  for (std::size_t i = first - spilled_, end = i + count; i < end;) {
+    const MetricsRecord* chunk = chunks_[i / chunk_rows_].data();
+    const std::size_t slot = i % chunk_rows_, n = std::min(chunk_rows_ - slot, end - i);
+    std::copy(chunk + slot, chunk + slot + n, out);
+    out += n;
+    i += n;
+  }
 }
 
 void MetricsLog::read_file(std::size_t first, std::size_t count, MetricsRecord* out) const {
@@ -158,41 +182,31 @@ void MetricsLog::read_file(std::size_t first, std::size_t count, MetricsRecord* 
 
 void MetricsLog::for_each(std::size_t first, std::size_t count, const std::function<void(const StepMetrics&)>& f) const {
   std::vector<MetricsRecord> chunk;
-  std::size_t end = 0, spilled = 0;
+  std::size_t end = 0;
   {
     std::lock_guard lock(mutex_);
-    end = std::min(first + count, spilled_ + memory_.size());
-    spilled = spilled_;
+    end = first + std::min(count, size_ - std::min(first, size_));
   }
-  std::size_t i = first;
-  // Spilled rows, a chunk at a time and without the lock.
-  while (i < std::min(end, spilled)) {
-    const std::size_t n = std::min(kReadChunkRows, std::min(end, spilled) - i);
-    chunk.resize(n);
-    read_file(i, n, chunk.data());
-    for (const MetricsRecord& r : chunk) f(r.to_metrics());
-    i += n;
-  }
-  // Rows in memory when we looked may have been spilled since: copy under the lock what is
-  // still in memory, read the rest from the file (the file only grows).
-  while (i < end) {
-    std::size_t in_file_until;
+  // A piece at a time: rows still in memory are copied under the lock, rows in the file are
+  // read without it. Rows seen in memory may be spilled before the next piece; the file only
+  // grows and never changes, so either source gives the same row.
+  for (std::size_t i = first; i < end; i += chunk.size()) {
+    const std::size_t n = std::min(kReadChunkRows, end - i);
+    std::size_t in_file = 0;
     {
       std::lock_guard lock(mutex_);
-      in_file_until = spilled_;
       if (i >= spilled_) {
-        const std::size_t from = i - spilled_, n = std::min(kReadChunkRows, end - i);
-        chunk.assign(memory_.begin() + static_cast<std::ptrdiff_t>(from),
-                     memory_.begin() + static_cast<std::ptrdiff_t>(from + n));
+        chunk.resize(n);
+        copy_memory_locked(i, n, chunk.data());
+      } else {
+        in_file = std::min(n, spilled_ - i);
       }
     }
-    if (i < in_file_until) {
-      const std::size_t n = std::min(kReadChunkRows, std::min(end, in_file_until) - i);
-      chunk.resize(n);
-      read_file(i, n, chunk.data());
+    if (in_file > 0) {
+      chunk.resize(in_file);
+      read_file(i, in_file, chunk.data());
     }
     for (const MetricsRecord& r : chunk) f(r.to_metrics());
-    i += chunk.size();
   }
 }
 
@@ -204,12 +218,14 @@ std::vector<StepMetrics> MetricsLog::read(std::size_t first, std::size_t count) 
 
 std::size_t MetricsLog::size() const {
   std::lock_guard lock(mutex_);
-  return spilled_ + memory_.size();
+  return size_;
 }
 
 std::size_t MetricsLog::memory_bytes() const {
   std::lock_guard lock(mutex_);
-  return memory_.capacity() * sizeof(MetricsRecord);
+  std::size_t rows = 0;
+  for (const Chunk& c : chunks_) rows += c.capacity();
+  return rows * sizeof(MetricsRecord);
 }
 
 std::size_t MetricsLog::spilled_bytes() const {

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -66,7 +67,7 @@ class MetricsLog {
   MetricsLog& operator=(const MetricsLog&) = delete;
 
   /// Appends a row. When the memory rows fill the budget, the older half is written to the
-  /// spill file first. Throws std::system_error when the file cannot be made or written (the
+  /// spill file first (in whole chunks, so memory never grows by copying). Throws std::system_error when the file cannot be made or written (the
   /// row is then not appended): a run must fail rather than lose rows or outgrow the budget.
   void append(const StepMetrics& m);
   /// Rows [first, first + count) clipped to the rows appended, oldest first. Throws
@@ -81,18 +82,24 @@ class MetricsLog {
   std::size_t memory_bytes() const;
   /// Bytes written to the spill file.
   std::size_t spilled_bytes() const;
-  /// Rows the memory holds at most (budget / sizeof(MetricsRecord), at least 2).
-  std::size_t memory_rows_limit() const { return memory_rows_limit_; }
+  /// Rows the memory holds at most (within the budget, at least 2).
+  std::size_t memory_rows_limit() const { return chunk_rows_ * max_chunks_; }
 
  private:
-  void spill_locked(std::size_t rows);
+  using Chunk = std::vector<MetricsRecord>;
+  void spill_locked(std::size_t chunks);
+  void copy_memory_locked(std::size_t first, std::size_t count, MetricsRecord* out) const;
   void read_file(std::size_t first, std::size_t count, MetricsRecord* out) const;
 
-  const std::size_t memory_rows_limit_;
+  // Memory rows live in chunks of chunk_rows_ (at most 512 rows, 56 KiB): growing allocates a
+  // chunk, never a copy of everything, so the process holds about what memory_bytes() says.
+  // Only the last chunk fills up, by doubling from 16 rows, so a short history stays small.
+  const std::size_t chunk_rows_, max_chunks_;
   const std::shared_ptr<SpillDirectory> directory_;
   mutable std::mutex mutex_;
-  std::vector<MetricsRecord> memory_;  // rows [spilled_, spilled_ + memory_.size())
-  std::size_t spilled_ = 0;            // rows in the file, which are rows [0, spilled_)
+  std::deque<Chunk> chunks_;  // rows [spilled_, size_), chunk_rows_ a chunk, the last one filling
+  std::size_t spilled_ = 0;   // rows in the file, which are rows [0, spilled_)
+  std::size_t size_ = 0;
   int fd_ = -1;
   std::string file_;
 };
