@@ -10,6 +10,7 @@
 
 #include "api/job_runner.h"
 #include "api/random_id.h"
+#include "engine/io/read_file.h"
 
 namespace subflow {
 namespace {
@@ -243,6 +244,35 @@ TEST(JobRegistry, LiveReadersGetEveryEventOnceWhileTheWorkerSpills) {
   worker.join();
   EXPECT_EQ(next_row, n);
   EXPECT_EQ(last, n + 4u);
+}
+
+// Reproducer 3 with the engine: a run that never converges, stopped by the time limit, spills
+// beyond its metrics budget and keeps every row.
+TEST(JobRunner, ARunThatNeverConvergesKeepsItsWholeHistoryInBoundedMemory) {
+  RegistryLimits limits;
+  limits.job_metrics_memory_bytes = 16u << 10;  // 146 rows
+  JobRegistry registry(limits);
+  BasisCache cache(256u << 20);
+  Job slow = parse_job_text(read_file(SUBFLOW_SOURCE_DIR "/examples/catenoid.json"));
+  slow.flow.max_steps = 1000000;
+  slow.flow.stop = StopRule::Displacement;
+  slow.flow.tolerance = 1e-300;
+  const auto id = registry.submit(slow);
+  RunSettings settings;
+  settings.time_limit = std::chrono::milliseconds(1500);
+  run_job(registry, *registry.take_next(), cache, settings);
+  const auto status = *registry.status(*id);
+  EXPECT_EQ(status.at("stop_reason"), "time_limit");
+  const auto view = *registry.metrics(*id);
+  EXPECT_EQ(view.rows, status.at("progress").at("step").get<std::size_t>() + 2);  // step 0 .. n, the finer row
+  EXPECT_LE(view.log->memory_bytes(), limits.job_metrics_memory_bytes);
+  if (view.rows > view.log->memory_rows_limit()) {
+    EXPECT_GT(view.log->spilled_bytes(), 0u);
+  }
+  const auto history = *registry.history(*id);
+  for (std::size_t i = 0; i + 1 < history.size(); ++i) ASSERT_EQ(history[i].step, static_cast<int>(i));
+  std::printf("[ registry ] %zu rows in 1.5 s: %zu bytes in memory, %zu spilled\n", view.rows, view.log->memory_bytes(),
+              view.log->spilled_bytes());
 }
 
 TEST(JobRegistry, ARowThatCannotBeSpilledFailsTheRun) {

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <thread>
 
@@ -50,6 +53,17 @@ void expect_row(const StepMetrics& m, int step) {
   EXPECT_EQ(m.quadrature_level, want.quadrature_level);
 }
 
+/// Resident set size of this process (/proc/self/statm), in bytes.
+std::size_t rss_bytes() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  long pages = 0, resident = 0;
+  if (f) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return static_cast<std::size_t>(resident) * static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+}
+
 std::size_t files_in(const fs::path& dir) {
   std::size_t n = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
@@ -89,6 +103,7 @@ TEST(MetricsLog, TwoHundredThousandRowsHoldAtMostTheBudgetInMemoryAndReadBackWho
   auto dir = std::make_shared<SpillDirectory>();
   std::string file_dir;
   {
+    const std::size_t rss_before = rss_bytes();
     MetricsLog log(budget, dir);
     std::size_t peak = 0;
     for (int i = 0; i < n; ++i) {
@@ -97,6 +112,10 @@ TEST(MetricsLog, TwoHundredThousandRowsHoldAtMostTheBudgetInMemoryAndReadBackWho
     }
     peak = std::max(peak, log.memory_bytes());
     EXPECT_LE(peak, budget);
+    // The process grew by about the budget, not by the 22.4 MB the rows take (the spill file's
+    // pages are the kernel's page cache, not this process's memory).
+    const std::size_t rss_growth = rss_bytes() - std::min(rss_bytes(), rss_before);
+    EXPECT_LT(rss_growth, budget + (4u << 20));
     EXPECT_EQ(log.size(), static_cast<std::size_t>(n));
     const std::size_t in_memory = log.size() - log.spilled_bytes() / sizeof(MetricsRecord);
     EXPECT_LE(in_memory, log.memory_rows_limit());
@@ -116,8 +135,8 @@ TEST(MetricsLog, TwoHundredThousandRowsHoldAtMostTheBudgetInMemoryAndReadBackWho
     const auto across = log.read(log.spilled_bytes() / sizeof(MetricsRecord) - 3, 6);  // file, then memory
     ASSERT_EQ(across.size(), 6u);
     for (int i = 1; i < 6; ++i) EXPECT_EQ(across[i].step, across[0].step + i);
-    std::printf("[ metrics ] %d rows: %zu bytes in memory (budget %zu), %zu bytes on disk, %zu bytes a row\n", n,
-                log.memory_bytes(), budget, log.spilled_bytes(), sizeof(MetricsRecord));
+    std::printf("[ metrics ] %d rows: %zu bytes in memory (budget %zu, RSS grew %zu), %zu bytes on disk, %zu bytes a row\n", n,
+                log.memory_bytes(), budget, rss_growth, log.spilled_bytes(), sizeof(MetricsRecord));
   }
   EXPECT_EQ(files_in(file_dir), 0u);  // the log removes its file
   dir.reset();
