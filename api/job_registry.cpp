@@ -463,6 +463,19 @@ void JobRegistry::on_metrics(const std::string& id, const StepMetrics& m) {
 
 void JobRegistry::finish(const std::string& id, RunOutcome outcome) {
   std::vector<std::shared_ptr<Record>> forgotten;  // destroyed after the lock is released
+  std::shared_ptr<MetricsLog> log;
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it != jobs_.end()) log = it->second->metrics;
+  }
+  // No more rows come: a long history goes wholly to its file (without the registry's lock),
+  // so the finished record costs the budget almost nothing for its metrics.
+  try {
+    if (log) log->release_memory();
+  } catch (const std::system_error&) {
+    // The rows stay in memory and are counted there.
+  }
   {
     std::lock_guard lock(mutex_);
     const auto it = jobs_.find(id);

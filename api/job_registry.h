@@ -13,9 +13,11 @@
 // Memory is bounded: a job's metrics rows live in a MetricsLog (api/metrics_log.h; its own lock,
 // taken after the registry's, never the other way round) that keeps at most
 // job_metrics_memory_bytes of them in memory and spills the rest to a file; the log holds only
-// the state/done texts, and a `metrics` event's text is made from its row when read. Finished
-// records are forgotten, oldest first, beyond finished_jobs_bytes (their memory) or
-// finished_jobs_spill_bytes (their spill files).
+// the state/done texts, and a `metrics` event's text is made from its row when read. When a job
+// finishes, a history that has spilled goes wholly to its file. Finished records are forgotten,
+// oldest first, beyond finished_jobs_bytes (their memory) or finished_jobs_spill_bytes (their
+// spill files); the byte counts are running totals, updated as records finish, lose their
+// result or (at sweep) gain renderings.
 
 #include <array>
 #include <atomic>

@@ -138,8 +138,8 @@ void MetricsLog::spill_locked(std::size_t chunks) {
   // The file ends at exactly spilled_ rows (a failed write is retried from there: pwrite, not write).
   off_t at = static_cast<off_t>(spilled_ * sizeof(MetricsRecord));
   for (std::size_t c = 0; c < chunks; ++c) {
-    const char* bytes = reinterpret_cast<const char*>(chunks_[c].data());  // full: only the last one fills
-    std::size_t left = chunk_rows_ * sizeof(MetricsRecord);
+    const char* bytes = reinterpret_cast<const char*>(chunks_[c].data());
+    std::size_t left = chunks_[c].size() * sizeof(MetricsRecord);
     while (left > 0) {
       const ssize_t n = ::pwrite(fd_, bytes, left, at);
       if (n < 0 && errno == EINTR) continue;
@@ -149,8 +149,13 @@ void MetricsLog::spill_locked(std::size_t chunks) {
       left -= static_cast<std::size_t>(n);
     }
   }
+  for (std::size_t c = 0; c < chunks; ++c) spilled_ += chunks_[c].size();
   chunks_.erase(chunks_.begin(), chunks_.begin() + static_cast<std::ptrdiff_t>(chunks));
-  spilled_ += chunks * chunk_rows_;
+}
+
+void MetricsLog::release_memory() {
+  std::lock_guard lock(mutex_);
+  if (fd_ >= 0 && !chunks_.empty()) spill_locked(chunks_.size());
 }
 
 void MetricsLog::copy_memory_locked(std::size_t first, std::size_t count, MetricsRecord* out) const {

@@ -70,6 +70,11 @@ class MetricsLog {
   /// spill file first (in whole chunks, so memory never grows by copying). Throws std::system_error when the file cannot be made or written (the
   /// row is then not appended): a run must fail rather than lose rows or outgrow the budget.
   void append(const StepMetrics& m);
+  /// When the log has spilled already (a long history), writes the rows still in memory to the
+  /// file too and frees their memory: what a finished job calls, so that its record costs
+  /// (almost) no memory for metrics. A short history stays in memory, without a file. Appending
+  /// afterwards works as before. Throws as append() (the rows then stay in memory).
+  void release_memory();
   /// Rows [first, first + count) clipped to the rows appended, oldest first. Throws
   /// std::system_error if the spill file cannot be read.
   std::vector<StepMetrics> read(std::size_t first, std::size_t count) const;
@@ -87,6 +92,7 @@ class MetricsLog {
 
  private:
   using Chunk = std::vector<MetricsRecord>;
+  /// Writes the oldest `chunks` chunks (each full but possibly the last) to the file and frees them.
   void spill_locked(std::size_t chunks);
   void copy_memory_locked(std::size_t first, std::size_t count, MetricsRecord* out) const;
   void read_file(std::size_t first, std::size_t count, MetricsRecord* out) const;
@@ -97,7 +103,7 @@ class MetricsLog {
   const std::size_t chunk_rows_, max_chunks_;
   const std::shared_ptr<SpillDirectory> directory_;
   mutable std::mutex mutex_;
-  std::deque<Chunk> chunks_;  // rows [spilled_, size_), chunk_rows_ a chunk, the last one filling
+  std::deque<Chunk> chunks_;  // rows [spilled_, size_), chunk_rows_ a chunk but the last
   std::size_t spilled_ = 0;   // rows in the file, which are rows [0, spilled_)
   std::size_t size_ = 0;
   int fd_ = -1;

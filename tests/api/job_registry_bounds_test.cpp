@@ -191,6 +191,7 @@ TEST(JobRegistry, MetricsEventsAreMadeFromRowsInMemoryAndSpilled) {
     }
   }
   EXPECT_TRUE(registry.events_after(id, 5000).events.empty());
+  EXPECT_EQ(registry.metrics(id)->log->memory_bytes(), 0u);  // a finished long history is all in its file
   const auto history = *registry.history(id);
   ASSERT_EQ(history.size(), static_cast<std::size_t>(n));
   EXPECT_EQ(history[777].willmore_energy, row(777).willmore_energy);

@@ -143,6 +143,24 @@ TEST(MetricsLog, TwoHundredThousandRowsHoldAtMostTheBudgetInMemoryAndReadBackWho
   EXPECT_FALSE(fs::exists(file_dir));  // the private directory goes with its owner
 }
 
+TEST(MetricsLog, ReleasingMemoryMovesALongHistoryToItsFileAndKeepsAShortOneInMemory) {
+  auto dir = std::make_shared<SpillDirectory>();
+  MetricsLog short_log(10 * sizeof(MetricsRecord), dir);
+  for (int i = 0; i < 7; ++i) short_log.append(row(i));
+  short_log.release_memory();
+  EXPECT_EQ(short_log.spilled_bytes(), 0u);  // no file for a few rows
+  EXPECT_GT(short_log.memory_bytes(), 0u);
+  MetricsLog log(10 * sizeof(MetricsRecord), dir);
+  for (int i = 0; i < 33; ++i) log.append(row(i));
+  log.release_memory();
+  EXPECT_EQ(log.memory_bytes(), 0u);
+  EXPECT_EQ(log.spilled_bytes(), 33 * sizeof(MetricsRecord));
+  for (int i = 33; i < 61; ++i) log.append(row(i));  // appending goes on from an odd boundary
+  const auto rows = log.read(0, 100);
+  ASSERT_EQ(rows.size(), 61u);
+  for (int i = 0; i < 61; ++i) expect_row(rows[i], i);
+}
+
 TEST(MetricsLog, GivenDirectoryIsMadeAndKept) {
   const fs::path dir = fs::path(SUBFLOW_BINARY_DIR) / "metrics_log_test_spill";
   fs::remove_all(dir);

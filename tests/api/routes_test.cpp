@@ -226,22 +226,22 @@ TEST(Routes, BytesThatAreNotUtf8AreEscapedInProblemsNotThrown) {
                                   std::string("\xc3\xa9"), std::string("{\"n\xc0\xafme\":2}"), utf16}) {
     const Response r = s.call("POST", "/v1/jobs", body);
     EXPECT_EQ(r.status, 400) << r.body;
-    ASSERT_NO_THROW((void)json::parse(r.body)) << r.body;
+    ASSERT_TRUE(json::accept(r.body)) << r.body;
     EXPECT_EQ(body_of(r).at("type"), "https://subflow.dev/problems/malformed-json") << r.body;
   }
   const Response bad = s.call("POST", "/v1/jobs", "{\"name\":\"\xff\"}");
   EXPECT_NE(body_of(bad).at("detail").get<std::string>().find("\\xFF"), std::string::npos) << bad.body;
 
   // The same bytes in a path, a query value, a query name and a header that is echoed.
-  for (const std::string& target : {"/%ff", "/v1/jobs/%ff%fe", "/v1/jobs?state=%ff", "/v1/jobs?limit=%c3"}) {
+  for (const std::string target : {"/%ff", "/v1/jobs/%ff%fe", "/v1/jobs?state=%ff", "/v1/jobs?limit=%c3"}) {
     const Response r = s.call("GET", target);
     EXPECT_GE(r.status, 400) << target;
     EXPECT_LT(r.status, 500) << target << ": " << r.body;
-    ASSERT_NO_THROW((void)json::parse(r.body)) << target << ": " << r.body;
+    ASSERT_TRUE(json::accept(r.body)) << target << ": " << r.body;
   }
   const Response media = s.call("POST", "/v1/jobs", kQuad, {{"content-type", "text/\xff"}});
   EXPECT_EQ(media.status, 415);
-  EXPECT_NO_THROW((void)json::parse(media.body)) << media.body;
+  EXPECT_TRUE(json::accept(media.body)) << media.body;
 }
 
 // --- Issue 14: ownership, query parameters, limits -------------------------------------------
