@@ -102,7 +102,7 @@ TEST_F(StaticSite, SymlinksMayNotLeaveTheRoot) {
 }
 
 TEST_F(StaticSite, ApiServiceServesTheSiteOutsideTheApiOnly) {
-  JobRegistry registry{RegistryLimits{2, std::chrono::seconds(60), 100}};
+  JobRegistry registry{RegistryLimits(2, std::chrono::seconds(60))};
   BasisCache cache{1u << 20};
   ServiceSettings settings;
   settings.web_root = root_.string();
