@@ -8,6 +8,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/fem/quadrature.h"
+#include "engine/mesh/build_topology.h"
 #include "engine/patch/regular_patch.h"
 
 namespace subflow {
@@ -93,10 +94,10 @@ std::vector<ConormalSide> conormal_sides(const Topology& t, const Pieces& pieces
       for (int i = 0; i < m; ++i)
         if (t.kind(curve.vertices[i]) == VertexKind::Corner) cut.push_back(i);
       std::vector<Chain> chains;
-      auto unit = [&](int i) {
-        const Eigen::Vector3d n = given[i];
-        return n.norm() > 0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::Zero();
-      };
+      const std::string pointer = "/curves/" + std::to_string(c) + (side == 0 ? "/conormals/" : "/conormals_right/");
+      if (given.size() != curve.vertices.size())
+        throw InvalidInputError(pointer.substr(0, pointer.size() - 1), "expected one co-normal per curve vertex");
+      auto unit = [&](int i) { return checked_conormal(given[i], pointer + std::to_string(i)); };
       if (curve.closed && cut.empty()) {
         Chain ch{{}, {}, true};
         for (int i = 0; i < m; ++i) ch.v.push_back(curve.vertices[i]), ch.n.push_back(unit(i));
@@ -117,7 +118,7 @@ std::vector<ConormalSide> conormal_sides(const Topology& t, const Pieces& pieces
       }
       // Skip a side whose co-normals are all zero: it is Navier everywhere.
       bool any = false;
-      for (const auto& n : given) any |= n.norm() > 0;
+      for (int i = 0; i < m; ++i) any |= unit(i).norm() > 0;
       if (!any) continue;
       for (const Chain& ch : chains) {
         const int n = static_cast<int>(ch.v.size());

@@ -35,7 +35,9 @@ struct ConormalSide {
 /// (curve vertices are fixed, so this is computed once per run).
 /// \throws InvalidInputError if two curves with co-normals meet at a corner and a co-normal lies
 ///         more than 1 degree out of the plane of the two curve tangents (incompatible data,
-///         ENGINE.md §6.2). A vertex whose own co-normal is zero gets no entry (Navier there).
+///         ENGINE.md §6.2), and for co-normals build_topology() refuses (checked_conormal(): not
+///         of unit length, a count other than the curve's). A vertex whose own co-normal is
+///         zero gets no entry (Navier there).
 std::vector<ConormalSide> conormal_sides(const Topology& t, const Pieces& pieces, const std::vector<FeatureCurve>& curves,
                                          const Points& X);
 

@@ -1,6 +1,7 @@
 #include "engine/mesh/build_topology.h"
 
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "engine/core/errors.h"
@@ -15,12 +16,27 @@ void check_conormals(const std::vector<Eigen::Vector3d>& normals, std::size_t nu
   if (normals.size() != num_vertices)
     throw InvalidInputError(pointer, "expected one co-normal per curve vertex (" + std::to_string(num_vertices) + "), got " +
                                          std::to_string(normals.size()));
-  for (std::size_t i = 0; i < normals.size(); ++i)
-    if (!normals[i].allFinite())
-      throw InvalidInputError(pointer + "/" + std::to_string(i), "co-normal is not a finite vector");
+  for (std::size_t i = 0; i < normals.size(); ++i) checked_conormal(normals[i], pointer + "/" + std::to_string(i));
 }
 
 }  // namespace
+
+Eigen::Vector3d checked_conormal(const Eigen::Vector3d& n, const std::string& pointer) {
+  if (!n.allFinite()) throw InvalidInputError(pointer, "co-normal is not a finite vector");
+  // Exactly zero by components, not by norm: (1e-200, 0, 0) has a norm that underflows to 0
+  // in squaredNorm() and would silently turn into "no control" (issue 14).
+  if ((n.array() == 0).all()) return Eigen::Vector3d::Zero();
+  // stableNorm: (1e160, 0, 0) overflows squaredNorm() to infinity, which normalized() turns
+  // into the zero vector, again "no control" without a word.
+  const double length = n.stableNorm();
+  if (!(std::abs(length - 1) <= kConormalUnitTolerance)) {
+    std::ostringstream detail;
+    detail << "co-normal has length " << length << ": a prescribed co-normal is a unit vector (length within "
+           << kConormalUnitTolerance << " of 1), or [0, 0, 0] for no control at that vertex";
+    throw InvalidInputError(pointer, detail.str());
+  }
+  return n / length;
+}
 
 SharpTags sharp_tags(const ControlMesh& mesh) {
   SharpTags tags;

@@ -116,7 +116,7 @@ TEST(WillmoreFlow, IncompatibleConormalsAtACornerAreRejected) {
     bottom.conormals.push_back(Eigen::Vector3d(0, -1, 0));
     left.conormals.push_back(Eigen::Vector3d(-1, 0, 0));
   }
-  left.conormals[0] = Eigen::Vector3d(-1, 0, -1);  // 45 degrees out of the sheet's plane
+  left.conormals[0] = Eigen::Vector3d(-1, 0, -1).normalized();  // 45 degrees out of the sheet's plane
   m.curves = {bottom, left};
   const Topology t = build_topology(m);
   try {
