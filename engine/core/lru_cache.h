@@ -27,7 +27,10 @@
 //  * If build throws, the exception propagates to the builder and to every thread waiting for
 //    that build; nothing is cached, so the next request builds again. As with
 //    std::shared_future, the waiters receive the same exception object: catch it by const
-//    reference.
+//    reference. Except InterruptedError (interruption.h): a build abandoned because its
+//    caller's job was cancelled or hit its deadline says nothing about the key, so it reaches
+//    the builder alone, and its waiters ask again (one of them builds). Either way no
+//    half-built entry is ever kept.
 //  * After an insertion, least-recently-used entries are evicted until the total is within the
 //    limit; the entry just inserted is never evicted. An entry larger than the whole limit is
 //    returned to its caller (and to the threads waiting for it) but not kept, and it evicts
@@ -50,6 +53,8 @@
 #include <unordered_map>
 #include <utility>
 #include <vector>
+
+#include "engine/core/interruption.h"
 
 namespace subflow {
 
@@ -91,7 +96,15 @@ class LruCache {
       // Being built by another thread: wait for it without holding the lock.
       std::shared_future<std::shared_ptr<const Value>> pending = slot.pending;
       lock.unlock();
-      std::shared_ptr<const Value> value = pending.get();  // rethrows the builder's exception
+      std::shared_ptr<const Value> value;
+      try {
+        value = pending.get();  // rethrows the builder's exception
+      } catch (const InterruptedError&) {
+        // The builder's own job was cancelled or ran out of time: nothing wrong with the key,
+        // and this caller still wants it. Ask again (the builder has erased its slot, so
+        // this thread or another waiter builds it afresh).
+        return get_or_build(key, build);
+      }
       lock.lock();
       ++hits_;
       return {std::move(value), true, 0.0};

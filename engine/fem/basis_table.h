@@ -14,8 +14,10 @@
 // scattered through a precomputed map. Built from topology alone.
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
+#include "engine/core/interruption.h"
 #include "engine/mesh/topology.h"
 
 namespace subflow {
@@ -50,8 +52,37 @@ struct BasisTable {
   std::size_t bytes() const;
 };
 
+/// Builds basis tables element by element: the global refinement M(0) -> M(k) once, then each
+/// element's knots on request, appended to a table. build_basis_table() appends them all; a
+/// single pass over the knots (the final figures one level finer, ENGINE.md §8) can instead
+/// stream the elements in batches and never hold the whole table, four times the flow's own.
+class BasisTableBuilder {
+ public:
+  /// \throws InterruptedError if `interruption` fires during the global refinement (checked
+  ///         between its levels).
+  BasisTableBuilder(const Topology& t0, int k, const Interruption& interruption = {});
+  ~BasisTableBuilder();
+  BasisTableBuilder(const BasisTableBuilder&) = delete;
+  BasisTableBuilder& operator=(const BasisTableBuilder&) = delete;
+
+  int level() const;
+  int num_elements() const;
+  /// Knots per element (every face of M(k) has four).
+  int knots_per_element() const;
+  /// A table of this level without elements, to append() to.
+  BasisTable empty_table() const;
+  /// Appends element e of t0 (its support, knots, weights and values) to `table`.
+  /// \throws NumericalError if a knot's cell is not regular (it cannot happen for valid topology).
+  void append(int e, BasisTable& table);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 /// \brief Builds the basis table of the quadrature level k (>= 0) of `t0`.
 /// \throws NumericalError if a knot's cell is not regular (it cannot happen for valid topology).
-BasisTable build_basis_table(const Topology& t0, int k);
+/// \throws InterruptedError if `interruption` fires (checked per element): nothing is returned.
+BasisTable build_basis_table(const Topology& t0, int k, const Interruption& interruption = {});
 
 }  // namespace subflow

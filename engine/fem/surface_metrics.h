@@ -4,6 +4,7 @@
 #include <optional>
 #include <vector>
 
+#include "engine/core/interruption.h"
 #include "engine/fem/knot_geometry.h"
 #include "engine/mesh/topology.h"
 
@@ -22,5 +23,15 @@ struct SurfaceMetrics {
 bool is_closed(const Topology& t);
 
 SurfaceMetrics surface_metrics(const BasisTable& table, const std::vector<KnotGeometry>& geometry, bool closed);
+
+/// \brief The same figures at quadrature level k for control points X, without keeping the
+/// level's basis table or geometry: the elements are built, evaluated and summed in batches
+/// of a few thousand knots (in the order of surface_metrics(), so the sums are the same to the
+/// last bit). For the final figures one level finer than the flow's (ENGINE.md §8), whose table
+/// is four times the flow's own: 1.3 GB for 400 quads at k = 5 (issue 14).
+/// \throws NumericalError if a knot's metric is degenerate (as evaluate_knot_geometry()).
+/// \throws InterruptedError if `interruption` fires (checked per batch).
+SurfaceMetrics streamed_surface_metrics(const Topology& t, const Points& X, int k, bool closed, int threads = 1,
+                                        const Interruption& interruption = {});
 
 }  // namespace subflow

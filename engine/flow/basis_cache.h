@@ -23,12 +23,16 @@ struct CacheUse {
 };
 
 /// A FlowContext::topology_provider that draws from `cache` and records into `use`.
-/// Both must outlive the run.
-inline std::function<std::shared_ptr<const FlowTopology>(const Topology&, int)> cached_topology(BasisCache& cache,
-                                                                                                  CacheUse& use) {
-  return [&cache, &use](const Topology& t, int k) {
+/// Both must outlive the run. With `context` (the run's own, read when the provider is
+/// called), a build on a miss stops within a few milliseconds of its cancel flag or deadline
+/// (InterruptedError, which run_flow reports as Cancelled or TimeLimit) and leaves nothing in
+/// the cache; other jobs waiting for the same key then build it themselves.
+inline std::function<std::shared_ptr<const FlowTopology>(const Topology&, int)> cached_topology(
+    BasisCache& cache, CacheUse& use, const FlowContext* context = nullptr) {
+  return [&cache, &use, context](const Topology& t, int k) {
     const TopologyKey key = make_topology_key(t, k);
-    const auto lookup = cache.get_or_build(key, [&] { return build_flow_topology(t, k); });
+    const Interruption interruption = context ? context->interruption() : Interruption{};
+    const auto lookup = cache.get_or_build(key, [&] { return build_flow_topology(t, k, interruption); });
     use.hit = use.hit && lookup.hit;
     use.key = key.hex();
     use.build_seconds += lookup.build_seconds;

@@ -8,6 +8,7 @@
 #include "engine/fem/quadrature.h"
 #include "engine/flow/pieces.h"
 #include "engine/flow/regularization.h"
+#include "engine/flow/stop_rules.h"
 #include "engine/flow/tangential_relaxation.h"
 #include "engine/flow/willmore_flow.h"
 
@@ -35,6 +36,25 @@ StepMetrics metrics_row(int step, double time, double tau, const SurfaceMetrics&
   return r;
 }
 
+/// One step of time step `probe` from X on a copy: "" if it moves no control point by more than
+/// `allowed` (the surface is at rest), else how far it moved.
+std::string probe_for_motion(McfStepper* mcf, WillmoreStepper* willmore, const std::vector<KnotGeometry>& geometry,
+                             const Points& X, double probe, double allowed) {
+  Points moved = X;
+  if (mcf) {
+    mcf->assemble(geometry, X, probe);
+    mcf->solve(moved);
+  } else {
+    willmore->assemble(geometry, X, probe);
+    willmore->solve(moved);
+  }
+  const double distance = (moved - X).rowwise().norm().maxCoeff();
+  if (distance <= allowed) return "";
+  std::ostringstream out;
+  out << "a step of time_step " << probe << " moves it by " << distance;
+  return out.str();
+}
+
 }  // namespace
 
 std::string_view to_string(StopReason reason) {
@@ -49,10 +69,10 @@ std::string_view to_string(StopReason reason) {
   return "unknown";
 }
 
-FlowTopology build_flow_topology(const Topology& t, int k) {
+FlowTopology build_flow_topology(const Topology& t, int k, const Interruption& interruption) {
   FlowTopology ft;
   ft.level = k;
-  ft.basis = build_basis_table(t, k);
+  ft.basis = build_basis_table(t, k, interruption);
   ft.mcf = build_mcf_pattern(t, ft.basis);
   return ft;
 }
@@ -80,9 +100,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
   const bool closed = is_closed(t);
   const double tau = options.time_step;
 
-  std::shared_ptr<const FlowTopology> topo =
-      context.topology_provider ? context.topology_provider(t, k) : std::make_shared<const FlowTopology>(build_flow_topology(t, k));
-  std::vector<KnotGeometry> geometry;
+  const Interruption interruption = context.interruption();
   auto report = [&](const StepMetrics& row) {
     result.history.push_back(row);
     if (context.observer) context.observer(row);
@@ -91,6 +109,21 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
     result.stop = why;
     result.message = std::move(message);
   };
+  auto finish_interrupted = [&](const InterruptedError& e, const std::string& when) {
+    if (e.cause() == InterruptCause::Cancelled) finish(StopReason::Cancelled, "cancelled " + when);
+    else finish(StopReason::TimeLimit, "time limit reached " + when);
+  };
+
+  std::shared_ptr<const FlowTopology> topo;
+  try {
+    topo = context.topology_provider ? context.topology_provider(t, k)
+                                     : std::make_shared<const FlowTopology>(build_flow_topology(t, k, interruption));
+  } catch (const InterruptedError& e) {
+    // Nothing was evaluated: no metrics, the input as the surface.
+    finish_interrupted(e, "while building the basis table of quadrature level " + std::to_string(k) + ", before the first step");
+    return result;
+  }
+  std::vector<KnotGeometry> geometry;
 
   Points& X = result.X;
   SurfaceMetrics current;
@@ -125,10 +158,16 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
       willmore_pattern.emplace(build_willmore_pattern(t, topo->basis, std::move(pieces), std::move(sides)));
       willmore.emplace(topo->basis, *willmore_pattern);
       willmore->set_threads(context.threads);
+      willmore->set_interruption(interruption);
     } else {
       mcf.emplace(topo->basis, topo->mcf);
       mcf->set_threads(context.threads);
+      mcf->set_interruption(interruption);
     }
+    const bool can_move = mcf ? topo->mcf.num_unknowns > 0 : willmore_pattern->num_blocks > 0;
+    const double resolution = resolvable_displacement(X);
+    InstabilityWatch stability;
+    bool at_rest = false;  // a probe showed the surface at rest (stop_rules.h)
     std::optional<Regularizer> regularizer;
     if (options.regularization.enabled) regularizer.emplace(t, fixed_vertices(t));
     // Willmore moves control points only normally in the continuum; their discrete tangential
@@ -169,6 +208,12 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
         X = previous;
         finish(StopReason::Diverged, std::string("step ") + std::to_string(step) + ": " + e.what());
         break;
+      } catch (const InterruptedError& e) {
+        // Mid-step: the surface of the last whole step stands (its geometry may be half
+        // overwritten, but `current` holds its figures and nothing reads `geometry` again).
+        X = previous;
+        finish_interrupted(e, "during step " + std::to_string(step) + ", after " + std::to_string(step - 1) + " steps");
+        break;
       }
       const SurfaceMetrics next = surface_metrics(topo->basis, geometry, closed);
       const StepMetrics m = metrics_row(step, step * tau, tau, next);
@@ -196,6 +241,39 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
                                           std::to_string(step) + " steps (closed surfaces shrink to a point under mean curvature flow)");
         break;
       }
+      if (stability.unstable_after(E1, row.max_displacement)) {
+        finish(StopReason::Diverged, "step " + std::to_string(step) + ": " + stability.describe() +
+                                         (willmore ? " (or set flow.tangential_relaxation, e.g. 0.05)" : ""));
+        break;
+      }
+      if (can_move && !at_rest && row.max_displacement <= resolution) {
+        // A step below the solvers' resolution says nothing about convergence (stop_rules.h):
+        // a step of a time step they resolve tells a surface at rest from one this step could
+        // not move. A surface not at rest ends the run, and one at rest stays at rest, so the
+        // probe (which disturbs the steppers' guesses and factors a little) runs at most once.
+        std::string failure;
+        try {
+          // At rest means: the probe's velocity passes the displacement rule too (or, for the
+          // energy rule, the probe moves nothing beyond rounding).
+          const double probe = probe_time_step(options.type, X);
+          const double allowed = options.stop == StopRule::Displacement ? std::max(resolution, options.tolerance * probe) : resolution;
+          failure = probe_for_motion(mcf ? &*mcf : nullptr, willmore ? &*willmore : nullptr, geometry, X, probe, allowed);
+        } catch (const NumericalError& e) {
+          failure = std::string("a probe step failed too: ") + e.what();
+        } catch (const InterruptedError& e) {
+          finish_interrupted(e, "after " + std::to_string(step) + " steps");
+          break;
+        }
+        if (!failure.empty()) {
+          std::ostringstream msg;
+          msg << "step " << step << " moved no control point by more than " << resolution
+              << " (rounding; max displacement " << row.max_displacement << ") though the surface is not at rest: "
+              << failure << "; time_step " << tau << " is too small to move it, or the solve is degenerate";
+          finish(StopReason::Diverged, msg.str());
+          break;
+        }
+        at_rest = true;  // the stop rule below may trust this step
+      }
       const bool stop = options.stop == StopRule::Energy
                             ? std::abs(E0 - E1) / (tau * std::max(E1, energy_floor)) < options.tolerance
                             : row.max_displacement < options.tolerance * tau;
@@ -210,17 +288,24 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
     }
   }
 
-  // Final figures one quadrature level finer (ENGINE.md §8). Not for a cancelled run: nobody
-  // gets its result, and the finer basis table can take seconds to build, which a cancel would
-  // otherwise wait for.
+  // Final figures one quadrature level finer (ENGINE.md §8), streamed: the finer table is four
+  // times the flow's own. Not for a cancelled run: nobody gets its result. After the deadline
+  // (or if it passes meanwhile) the level-k figures of the last surface stand instead.
   if (result.stop == StopReason::Cancelled) return result;
   try {
-    const BasisTable finer = build_basis_table(t, k + 1);
-    std::vector<KnotGeometry> g;
-    evaluate_knot_geometry(finer, X, g, context.threads);
-    result.final_metrics = surface_metrics(finer, g, closed);
+    result.final_metrics = streamed_surface_metrics(t, X, k + 1, closed, context.threads, interruption);
     StepMetrics last = metrics_row(result.history.back().step, result.history.back().time, tau, result.final_metrics);
     report(last);
+  } catch (const InterruptedError& e) {
+    if (e.cause() == InterruptCause::Cancelled) {
+      finish(StopReason::Cancelled, "cancelled while computing the final figures, after " +
+                                        std::to_string(result.history.back().step) + " steps");
+      return result;
+    }
+    result.final_metrics = current;
+    report(metrics_row(result.history.back().step, result.history.back().time, tau, current));
+    result.message += " (final figures at quadrature level " + std::to_string(k) + ": the time limit left no time for level " +
+                      std::to_string(k + 1) + ")";
   } catch (const NumericalError& e) {
     if (result.stop != StopReason::Diverged && result.stop != StopReason::Collapsed)
       finish(StopReason::Diverged, std::string("the final surface is degenerate: ") + e.what());

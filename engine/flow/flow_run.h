@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/core/interruption.h"
 #include "engine/fem/basis_table.h"
 #include "engine/fem/surface_metrics.h"
 #include "engine/flow/flow_options.h"
@@ -36,7 +37,8 @@ enum class StopReason {
   Converged,  // the stop rule was met
   MaxSteps,   // flow.max_steps iterations done
   Cancelled,  // the cancellation token was set
-  Diverged,   // NaN, energy growth by orders of magnitude, solver failure, folded surface
+  Diverged,   // NaN, energy growth by orders of magnitude, an unstable time step, solver
+              // failure (also a step that could not move a surface not at rest), folded surface
   TimeLimit,  // the deadline passed
   Collapsed,  // the surface shrank to (almost) nothing: MCF of a closed surface ends in a point
 };
@@ -49,13 +51,19 @@ struct FlowTopology {
   McfPattern mcf;
   std::size_t bytes() const { return basis.bytes() + mcf.bytes(); }
 };
-FlowTopology build_flow_topology(const Topology& t, int k);
+/// \throws InterruptedError if `interruption` fires while the basis table is built.
+FlowTopology build_flow_topology(const Topology& t, int k, const Interruption& interruption = {});
 
 struct FlowContext {
   std::function<void(const StepMetrics&)> observer;  // called after every iteration (and step 0)
-  const std::atomic<bool>* cancel = nullptr;          // checked between iterations
+  /// The cancel flag and the deadline are checked between iterations and inside the long
+  /// phases (basis-table builds, assembly, solver iterations, the final figures), so a run
+  /// stops within a few tens of milliseconds of either (issue 14).
+  const std::atomic<bool>* cancel = nullptr;
   std::optional<std::chrono::steady_clock::time_point> deadline;
-  /// Supplies the per-topology objects for level k (e.g. from a BasisCache); built locally if unset.
+  Interruption interruption() const { return {cancel, deadline}; }
+  /// Supplies the per-topology objects for level k (e.g. from a BasisCache); built locally if
+  /// unset. May throw InterruptedError (cached_topology() given this context does).
   std::function<std::shared_ptr<const FlowTopology>(const Topology&, int k)> topology_provider;
   /// Threads the run may use for its per-step loops (knot geometry, assembly). The
   /// results equal those of one thread to rounding; the linear solves stay on one thread.
@@ -78,7 +86,12 @@ int flow_quadrature_level(const Topology& t, const Points& X0, const FlowOptions
 /// Runs the flow of options.type on control points X0. `curves` carry the co-normals of the
 /// Willmore flow (sides without are Navier); MCF ignores them. Numerical failures end the run
 /// with StopReason::Diverged and a message (no exception); invalid options or incompatible
-/// co-normals throw InvalidInputError.
+/// co-normals throw InvalidInputError. A run stops as Converged only on a step that moved the
+/// surface (or on one the solver could not resolve, when a probe step shows the surface at
+/// rest: stop_rules.h); a step that moved nothing of a surface not at rest, and a flow made
+/// unstable by its time step, end as Diverged. A cancel or deadline met while the run is
+/// interrupted mid-step keeps the surface of the last whole step; after a deadline the final
+/// figures are those of level k if level k+1 no longer fits in the time.
 FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<FeatureCurve>& curves, const FlowOptions& options,
                     const FlowContext& context = {});
 /// The same without curves (no co-normal control anywhere).

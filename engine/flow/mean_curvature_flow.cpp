@@ -80,7 +80,9 @@ void McfStepper::assemble(const std::vector<KnotGeometry>& geometry, const Point
 void McfStepper::assemble_elements(const std::vector<int>& elements, const std::vector<KnotGeometry>& geometry,
                                    const Points& X, double tau, ElementBuffers& buffers) {
   std::vector<double>& mass = buffers.mass, &stiffness = buffers.stiffness, &gs = buffers.gs, &gt = buffers.gt;
+  InterruptionTicker ticker(interruption_, kElementsPerCheck);
   for (const int e : elements) {
+    ticker.tick();
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
     mass.assign(static_cast<std::size_t>(n) * n, 0.0);
@@ -135,11 +137,13 @@ SolveReport McfStepper::solve(Points& X) {
   cg_.compute(A_);
   bool converged = true;
   for (int c = 0; c < 3 && converged; ++c) {
+    interruption_.check();
     solution_.col(c) = cg_.solveWithGuess(rhs_.col(c), solution_.col(c));
     report.iterations = std::max(report.iterations, static_cast<int>(cg_.iterations()));
     converged = cg_.info() == Eigen::Success;
   }
   if (!converged) {  // fall back to a direct factorisation
+    interruption_.check();
     if (!analysed_) {
       direct_.analyzePattern(A_);
       analysed_ = true;

@@ -15,6 +15,7 @@
 #include <Eigen/SparseCore>
 #include <vector>
 
+#include "engine/core/interruption.h"
 #include "engine/fem/basis_table.h"
 #include "engine/fem/element_bands.h"
 #include "engine/fem/knot_geometry.h"
@@ -57,6 +58,9 @@ class McfStepper {
   /// Assembles on `threads` threads from now on, in element bands (element_bands.h); the
   /// result is the same to rounding.
   void set_threads(int threads);
+  /// From now on assembly and solve check `interruption` (per few elements, per coordinate
+  /// solved) and throw InterruptedError when it fires.
+  void set_interruption(const Interruption& interruption) { interruption_ = interruption; }
   /// Solves it and writes the new positions of the moving vertices into X.
   /// Throws NumericalError if the factorisation fails or the solution is not finite.
   SolveReport solve(Points& X);
@@ -76,6 +80,7 @@ class McfStepper {
                          double tau, ElementBuffers& buffers);
   ElementBands bands_;                  // one band per thread
   std::vector<ElementBuffers> buffers_;  // one per thread
+  Interruption interruption_;
 };
 
 }  // namespace subflow

@@ -165,7 +165,9 @@ void WillmoreStepper::assemble_elements(const std::vector<int>& elements, const 
   const WillmorePattern& p = pattern_;
   double* const values = system_.values();
   double* const rhs = rhs_.data();
+  InterruptionTicker ticker(interruption_, kElementsPerCheck);
   for (const int e : elements) {
+    ticker.tick();
     const int n = table_.support_size(e);
     const int* s = table_.element_support(e);
     const int* y_of = p.y_of_support.data() + table_.support_first[e];
@@ -225,6 +227,7 @@ void WillmoreStepper::add_diagonal_shift() {
 SolveReport WillmoreStepper::solve(Points& X) {
   SolveReport report;
   if (pattern_.num_blocks == 0) return report;
+  interruption_.check();
   // Starting guess: the quadratic extrapolation of the last three solutions (linear after two),
   // which leaves a residual of third order in the step instead of first. Multigrid iterations
   // cut the residual about 2x each, so this saves a few per step (Fig. 1 sheet: 8.2 instead of

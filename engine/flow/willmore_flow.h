@@ -40,6 +40,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/core/interruption.h"
 #include "engine/fem/basis_table.h"
 #include "engine/fem/element_bands.h"
 #include "engine/fem/knot_geometry.h"
@@ -97,6 +98,9 @@ class WillmoreStepper {
   /// Assembles on `threads` threads from now on, in element bands (element_bands.h); the
   /// result is the same to rounding. A multigrid solve (below) uses two of them if given.
   void set_threads(int threads);
+  /// From now on assembly and solve check `interruption` (per few elements, before each
+  /// solver phase) and throw InterruptedError when it fires.
+  void set_interruption(const Interruption& interruption) { interruption_ = interruption; }
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
   /// \throws NumericalError if the system cannot be solved to the tolerance.
@@ -161,6 +165,7 @@ class WillmoreStepper {
   // last factorisation; per block the rotation between them (see solve()).
   std::vector<Eigen::Vector3d> normal_, factored_normal_;
   std::vector<Eigen::Matrix3d> rotation_;
+  Interruption interruption_;
 };
 
 }  // namespace subflow

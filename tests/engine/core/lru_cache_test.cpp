@@ -260,6 +260,36 @@ TEST(LruCache, SingleFlightExceptionReachesEveryWaiter) {
   EXPECT_FALSE(cache.get_or_build(3, [] { return Blob{3, 1}; }).hit);  // nothing was cached
 }
 
+/// A builder whose own job is cancelled (InterruptedError) leaves no entry, and a thread
+/// waiting for that build is not handed the other job's cancellation: it builds the entry itself.
+TEST(LruCache, InterruptedBuildLeavesNothingAndItsWaiterBuildsItself) {
+  Cache cache(1000);
+  std::atomic<bool> waiting{false};
+  std::atomic<int> calls{0};
+  std::thread builder([&] {
+    EXPECT_THROW(cache.get_or_build(7,
+                                    [&]() -> Blob {
+                                      ++calls;
+                                      while (!waiting) std::this_thread::yield();
+                                      std::this_thread::sleep_for(50ms);  // the waiter is waiting by now
+                                      throw InterruptedError(InterruptCause::Cancelled);
+                                    }),
+                 InterruptedError);
+  });
+  while (calls == 0) std::this_thread::yield();
+  waiting = true;
+  const Cache::Lookup lookup = cache.get_or_build(7, [&] {
+    ++calls;
+    return Blob{7, 10};
+  });
+  builder.join();
+  ASSERT_TRUE(lookup.value);
+  EXPECT_EQ(lookup.value->id, 7);
+  EXPECT_EQ(calls, 2);
+  EXPECT_EQ(cache.stats().entries, 1u);
+  EXPECT_TRUE(cache.get_or_build(7, [] { return Blob{7, 10}; }).hit);
+}
+
 TEST(LruCache, DifferentKeysBuildInParallel) {
   constexpr int kThreads = 4;
   constexpr auto kBuild = 100ms;
