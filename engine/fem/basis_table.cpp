@@ -18,6 +18,38 @@ std::size_t BasisTable::bytes() const {
          sizeof(double) * (weight.size() + values.size()) + sizeof(std::size_t) * values_first.size();
 }
 
+namespace {
+
+/// A * B in blocks of rows of A, with a check between blocks: the product of the level-4 step
+/// of 400 quads takes 0.4 s. Row i of the product depends on row i of A alone, so the result
+/// is the one of A * B to the last bit.
+SparseMatrix product_by_row_blocks(const SparseMatrix& A, const SparseMatrix& B, const Interruption& interruption) {
+  constexpr Eigen::Index kRows = 1 << 15;
+  if (A.rows() <= kRows) return SparseMatrix(A * B);
+  std::vector<SparseMatrix> blocks;
+  Eigen::Index nonzeros = 0;
+  for (Eigen::Index first = 0; first < A.rows(); first += kRows) {
+    interruption.check();
+    blocks.emplace_back(A.middleRows(first, std::min(kRows, A.rows() - first)) * B);
+    blocks.back().makeCompressed();
+    nonzeros += blocks.back().nonZeros();
+  }
+  SparseMatrix out(A.rows(), B.cols());
+  out.resizeNonZeros(nonzeros);
+  Eigen::Index row = 0, at = 0;
+  out.outerIndexPtr()[0] = 0;
+  for (const SparseMatrix& b : blocks) {
+    std::copy(b.innerIndexPtr(), b.innerIndexPtr() + b.nonZeros(), out.innerIndexPtr() + at);
+    std::copy(b.valuePtr(), b.valuePtr() + b.nonZeros(), out.valuePtr() + at);
+    for (Eigen::Index r = 0; r < b.rows(); ++r) out.outerIndexPtr()[row + r + 1] = static_cast<int>(at + b.outerIndexPtr()[r + 1]);
+    row += b.rows();
+    at += b.nonZeros();
+  }
+  return out;
+}
+
+}  // namespace
+
 struct BasisTableBuilder::State {
   const Topology& t0;
   int k;
@@ -41,8 +73,8 @@ BasisTableBuilder::BasisTableBuilder(const Topology& t0, int k, const Interrupti
   // M(0) -> M(k), globally.
   for (int l = 0; l < k; ++l) {
     interruption.check();
-    SubdivisionStep step = subdivide(st.tk);
-    st.S = l == 0 ? step.stencil : SparseMatrix(step.stencil * st.S);
+    SubdivisionStep step = subdivide(st.tk, interruption);
+    st.S = l == 0 ? step.stencil : product_by_row_blocks(step.stencil, st.S, interruption);
     st.tk = std::move(step.child);
   }
   interruption.check();

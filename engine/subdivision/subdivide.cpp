@@ -38,12 +38,14 @@ class SplitPoints {
 
 /// The averaging pass (§2.2) over the split mesh `c`, composed with the split: one stencil row
 /// per child vertex in terms of the parent vertices.
-SparseMatrix stencil_matrix(const Topology& parent, const Topology& c) {
+SparseMatrix stencil_matrix(const Topology& parent, const Topology& c, const Interruption& interruption) {
   const int N = c.num_vertices();
   const SplitPoints split(parent);
   SparseRowBuilder row(N, parent.num_vertices(), 12 * static_cast<std::size_t>(N));
   constexpr double quad_weight = std::numbers::pi / 2, tri_weight = std::numbers::pi / 3;
+  InterruptionTicker ticker(interruption, 4096);  // rows take ~0.1 µs each
   for (int v = 0; v < N; ++v) {
+    ticker.tick();
     switch (c.kind(v)) {
       case VertexKind::Corner:
         split.add(row, v, 1.0);
@@ -123,9 +125,10 @@ Topology refine_topology(const Topology& p) {
   return Topology::build(V + E + p.num_quads(), std::move(faces), tags);
 }
 
-SubdivisionStep subdivide(const Topology& parent) {
+SubdivisionStep subdivide(const Topology& parent, const Interruption& interruption) {
   SubdivisionStep step{refine_topology(parent), {}};
-  step.stencil = stencil_matrix(parent, step.child);
+  interruption.check();
+  step.stencil = stencil_matrix(parent, step.child, interruption);
   return step;
 }
 

@@ -9,6 +9,7 @@
 
 #include <Eigen/SparseCore>
 
+#include "engine/core/interruption.h"
 #include "engine/mesh/topology.h"
 
 namespace subflow {
@@ -23,7 +24,9 @@ struct SubdivisionStep {
 
 /// Linear split (ENGINE.md §2.1) followed by one averaging pass (§2.2). Sharpness, crease and
 /// corner tags are inherited by the child.
-SubdivisionStep subdivide(const Topology& parent);
+/// \throws InterruptedError if `interruption` fires (checked every few thousand stencil rows:
+///         the step to level 4 of 400 quads takes 0.3 s).
+SubdivisionStep subdivide(const Topology& parent, const Interruption& interruption = {});
 
 /// The child topology alone (no stencil): faces, inherited sharp edges and corners.
 Topology refine_topology(const Topology& parent);
