@@ -3,6 +3,7 @@
 #include "engine/flow/memory_estimate.h"
 
 #include <gtest/gtest.h>
+#include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,6 +39,9 @@ long long measured_peak_increase(Run run) {
   if (pid == 0) {
     close(pipe_fds[0]);
     long long increase = -1;
+    // Free heap the parent kept (earlier tests) would serve the run without raising the
+    // resident size: give it back first, so that the run's memory shows.
+    malloc_trim(0);
     if (std::ofstream("/proc/self/clear_refs") << "5") {  // reset VmHWM to the current RSS
       const long long before = status_bytes("VmRSS");
       run();
