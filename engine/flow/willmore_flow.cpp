@@ -326,6 +326,7 @@ void WillmoreStepper::start_multigrid() {
   MultigridSolverOptions options = multigrid_options_;
   options.multigrid.threads = std::min(threads_, 2);
   multigrid_ = std::make_unique<MultigridSolver>(multigrid_nodes(), options);
+  multigrid_->set_interruption(interruption_);
 }
 
 SolveReport WillmoreStepper::solve_by_multigrid(Points& X) {

@@ -100,7 +100,11 @@ class WillmoreStepper {
   void set_threads(int threads);
   /// From now on assembly and solve check `interruption` (per few elements, before each
   /// solver phase) and throw InterruptedError when it fires.
-  void set_interruption(const Interruption& interruption) { interruption_ = interruption; }
+  void set_interruption(const Interruption& interruption) {
+    interruption_ = interruption;
+    solver_.set_interruption(interruption);
+    if (multigrid_) multigrid_->set_interruption(interruption);
+  }
   void assemble(const std::vector<KnotGeometry>& geometry, const Points& X, double tau);
   /// Solves and writes the moving vertices into X.
   /// \throws NumericalError if the system cannot be solved to the tolerance.

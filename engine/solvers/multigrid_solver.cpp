@@ -46,8 +46,10 @@ bool MultigridSolver::iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int 
   const Gmres::Operator approximate = [&](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
     product(multigrid_.fine_matrix(), v, out);
   };
-  const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
-                                              Eigen::Ref<Eigen::VectorXd> out) { multigrid_.apply(v.data(), out.data()); };
+  const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> out) {
+    interruption_.check();  // once per V-cycle: tens of milliseconds on the largest meshes
+    multigrid_.apply(v.data(), out.data());
+  };
   const Gmres::Result r = krylov_.solve(apply, approximate, precondition, b, x, options_.tolerance, max_iterations);
   report.iterations += r.iterations;
   report.residual = r.residual;

@@ -18,6 +18,7 @@
 #include <Eigen/SparseCore>
 #include <vector>
 
+#include "engine/core/interruption.h"
 #include "engine/solvers/block_matrix.h"
 #include "engine/solvers/block_multigrid.h"
 #include "engine/solvers/gmres.h"
@@ -42,6 +43,8 @@ class MultigridSolver {
   using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
   explicit MultigridSolver(MultigridNodes nodes, MultigridSolverOptions options = {});
+  /// From now on every iteration checks `interruption` (InterruptedError when it fires).
+  void set_interruption(const Interruption& interruption) { interruption_ = interruption; }
 
   /// Solves a x = b, starting from x (zeros if its size is wrong). `a` keeps one pattern across
   /// calls.
@@ -62,6 +65,7 @@ class MultigridSolver {
   const BlockMultigrid& multigrid() const { return multigrid_; }
 
  private:
+  Interruption interruption_;
   /// GMRES from x for at most max_iterations; true if it reached the tolerance.
   bool iterate(const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, MultigridReport& report,
                double* initial_residual = nullptr);

@@ -24,6 +24,7 @@ bool StaleLuSolver::iterate(const Matrix& a, const Eigen::VectorXd& b, Eigen::Ve
   };
   const Gmres::Operator precondition = [this](const Eigen::Ref<const Eigen::VectorXd>& v,
                                               Eigen::Ref<Eigen::VectorXd> out) {
+    interruption_.check();  // once per iteration (a triangular solve)
     if (3 * static_cast<Eigen::Index>(rotation_.size()) != v.size()) {  // none (or not for this system)
       lu_.solve(v.data(), out.data());
       return;

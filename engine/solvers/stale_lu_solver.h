@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "engine/core/interruption.h"
 #include "engine/solvers/gmres.h"
 #include "engine/solvers/umfpack_lu.h"
 
@@ -45,6 +46,9 @@ class StaleLuSolver {
   StaleLuReport solve(const Matrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x);
 
   int factorizations() const { return factorizations_; }
+  /// From now on every iteration checks `interruption` (InterruptedError when it fires); a
+  /// factorisation itself runs to its end.
+  void set_interruption(const Interruption& interruption) { interruption_ = interruption; }
 
   /// Per 3-block rotations Q (one 3x3 per block of three unknowns, or empty): the stale factors
   /// precondition as Q LU⁻¹ Qᵀ, for systems whose blocks have turned by Q since they were
@@ -74,6 +78,7 @@ class StaleLuSolver {
   std::vector<Eigen::Matrix3d> rotation_;
   Eigen::VectorXd rotated_;
   Eigen::VectorXd residual_, direct_;
+  Interruption interruption_;
 };
 
 }  // namespace subflow
