@@ -105,6 +105,20 @@ TEST(FlowInterruption, DeadlineDuringTheBuildEndsAsTimeLimit) {
   EXPECT_LT(late, kLatencyLimit);
 }
 
+/// The final figures one level finer (here k + 1 = 4: seconds of streamed table) stop too.
+TEST(FlowInterruption, CancelDuringTheFinalFiguresStopsPromptly) {
+  const ControlMesh m = bent_sheet(20);
+  const Topology t = build_topology(m);
+  DelayedCancel cancel(1200ms);  // the level-3 table takes about 0.6 s, the level-4 figures several
+  FlowContext context;
+  context.cancel = &cancel.flag;
+  const FlowResult r = run_flow(t, m.positions, willmore_level(3, 0), context);
+  const double latency = seconds(Clock::now() - cancel.set_at);
+  std::cout << "cancel during the final figures: stopped " << latency * 1e3 << " ms after the flag, " << r.message << "\n";
+  EXPECT_EQ(r.stop, StopReason::Cancelled) << r.message;
+  EXPECT_LT(latency, kLatencyLimit);
+}
+
 /// A deadline that passes during the steps still gives final figures, at level k (the level
 /// k+1 figures would take longer than the flow's own table did).
 TEST(FlowInterruption, DeadlineDuringTheStepsGivesFinalFiguresAtLevelK) {
