@@ -292,6 +292,7 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
   // times the flow's own. Not for a cancelled run: nobody gets its result. After the deadline
   // (or if it passes meanwhile) the level-k figures of the last surface stand instead.
   if (result.stop == StopReason::Cancelled) return result;
+  std::vector<KnotGeometry>().swap(geometry);  // not needed any more: its memory is the finer refinement's
   try {
     result.final_metrics = streamed_surface_metrics(t, X, k + 1, closed, context.threads, interruption);
     StepMetrics last = metrics_row(result.history.back().step, result.history.back().time, tau, result.final_metrics);

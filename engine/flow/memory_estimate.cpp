@@ -96,15 +96,20 @@ std::size_t estimate_flow_bytes(const Topology& t, const FlowOptions& options, i
     system = 3 * entries * 12 + 4.0 * E * mean_support * mean_support + 20 * entries * 12 + 20.0 * 8 * V;
   }
   const double stepping = table + geometry + system;
-  // Peak 3: the final figures at k + 1, streamed, while the run's table and geometry live.
+  // Peak 3: the final figures at k + 1, streamed, while the run's table lives (the geometry
+  // and the steppers are gone by then).
   const double final_batch = 1 << 14;  // knots per batch
-  const double finishing = table + geometry + system + refinement_bytes(t, k + 1) +
+  const double finishing = table + refinement_bytes(t, k + 1) +
                            final_batch * (kNumDerivatives * mean_support * 8 + 20 + sizeof(KnotGeometry));
   // MCF's pattern lives in the cached topology for every flow.
   const double mcf_pattern = 12.0 * c.pairs + 4.0 * E * mean_support * mean_support;
   const double peak = std::max({building, stepping, finishing}) + mcf_pattern;
+  // The terms above come within 5-15 % of the measured peaks of regular sheets; irregular
+  // meshes (larger supports near extraordinary vertices, more local configurations cached),
+  // UMFPACK's fill and the allocator's fragmentation vary more.
+  constexpr double kMargin = 1.25;
   constexpr double kAllocatorSlack = 8 << 20;  // allocator arenas, thread stacks
-  return static_cast<std::size_t>(peak + kAllocatorSlack);
+  return static_cast<std::size_t>(kMargin * peak + kAllocatorSlack);
 }
 
 std::size_t estimate_flow_bytes(const Topology& t, const Points& X0, const FlowOptions& options) {

@@ -9,13 +9,14 @@
 // from (the level-k topology and its stencil on M(0), ~14 nonzeros per row) is alive while it
 // is built. The final figures one level finer (ENGINE.md §8) once built a second table four
 // times the flow's own (1.3 GB of the 2.75 GB above), now streamed in batches
-// (streamed_surface_metrics), which leaves the level-(k+1) refinement alone alive. Per control
+// (streamed_surface_metrics), which leaves the level-(k+1) refinement and the flow's table
+// alive (the knot geometry is released first). Per control
 // vertex: the sparse system (Willmore: 18 scalar entries per vertex pair sharing an element,
 // in four copies), its LU factors or multigrid hierarchy.
 //
 // The estimate counts those terms from the topology and the options, with the supports taken
 // as the vertices of the faces around each element's corners (which holds the support of its
-// basis functions). Its accuracy against measured peaks (flow_memory_test.cpp): within 1x-2x.
+// basis functions), plus 25 %. Against measured peaks (flow_memory_test.cpp): 1.3x-1.7x.
 
 #include <cstddef>
 
