@@ -262,7 +262,7 @@ class JobReader {
   }
 
   [[noreturn]] static void too_large(std::string pointer, std::string detail) {
-    throw ProblemError(make_problem(422, "limit-exceeded", "Limit exceeded", std::move(detail), std::move(pointer)));
+    throw ProblemError(limit_exceeded(std::move(pointer), std::move(detail)));
   }
 
   /// `v` must be an object whose members all appear in job_object_fields().at(pattern); every
@@ -534,10 +534,8 @@ class DomBuilder final : public nlohmann::json_sax<json> {
   bool afford(std::size_t bytes) {
     bytes_ += bytes;
     if (bytes_ <= max_bytes_) return true;
-    problem = make_problem(422, "limit-exceeded", "Limit exceeded",
-                           "the document needs more than " + std::to_string(max_bytes_ >> 20) +
-                               " MiB of memory to read; this server accepts smaller jobs",
-                           value_pointer());
+    problem = limit_exceeded(value_pointer(), "the document needs more than " + std::to_string(max_bytes_ >> 20) +
+                                                  " MiB of memory to read; this server accepts smaller jobs");
     return false;
   }
 

@@ -4,6 +4,7 @@
 #include <mutex>
 
 #include "engine/core/errors.h"
+#include "engine/flow/memory_estimate.h"
 #include "engine/mesh/build_topology.h"
 
 namespace subflow {
@@ -29,7 +30,7 @@ void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, 
     const Topology topology = build_topology(job.mesh);
     CacheUse use;
     FlowContext context;
-    const auto provider = cached_topology(cache, use);
+    const auto provider = cached_topology(cache, use, &context);
     context.topology_provider = [&](const Topology& t, int k) {
       auto topo = provider(t, k);
       registry.on_cache(ticket.id, use);
@@ -38,6 +39,7 @@ void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, 
     context.observer = [&](const StepMetrics& m) { registry.on_metrics(ticket.id, m); };
     context.cancel = ticket.cancel.get();
     context.threads = settings.threads;
+    context.keep_history = false;  // the registry keeps the rows, within its memory budget
     if (settings.time_limit) context.deadline = std::chrono::steady_clock::now() + *settings.time_limit;
     FlowResult result = run_flow(topology, job.mesh.positions, job.mesh.curves, job.flow, context);
     outcome.stop = result.stop;
@@ -50,6 +52,16 @@ void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, 
         outcome.error = make_problem(422, "flow-failed", "Flow failed",
                                      std::string("the flow ") + std::string(to_string(result.stop)) + ": " + result.message);
         break;
+      case StopReason::TimeLimit:
+        // The limit passed before the first step ended (a build or step too slow for it):
+        // there is no evolved surface to call a result.
+        if (result.history.empty() || result.history.back().step == 0) {
+          outcome.state = JobState::Failed;
+          outcome.error = make_problem(422, "flow-failed", "Flow failed",
+                                       "the job's time limit passed before its first step ended: " + result.message);
+          break;
+        }
+        [[fallthrough]];
       default: {
         outcome.state = JobState::Succeeded;
         nlohmann::json extras = result_extras(job, result);
@@ -66,6 +78,27 @@ void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, 
     outcome.error = make_problem(500, "internal-error", "Internal error", e.what());
   }
   registry.finish(ticket.id, std::move(outcome));
+}
+
+std::optional<Problem> check_job_memory(const Job& job, std::size_t max_bytes) {
+  if (job.flow.type == FlowType::None) return std::nullopt;
+  std::size_t bytes = 0;
+  int level = 0;
+  try {
+    const Topology topology = build_topology(job.mesh);
+    level = flow_quadrature_level(topology, job.mesh.positions, job.flow);
+    bytes = estimate_flow_bytes(topology, job.flow, level);
+    if (bytes <= max_bytes) return std::nullopt;
+    constexpr auto mib = [](std::size_t b) { return std::to_string((b + (1u << 20) - 1) >> 20); };
+    const bool fits_at_one = estimate_flow_bytes(topology, job.flow, 1) <= max_bytes;
+    const std::string pointer =
+        !fits_at_one ? "/mesh" : job.flow.quadrature_level ? "/flow/quadrature_level" : "/flow/quadrature_epsilon";
+    return limit_exceeded(pointer, "the job needs an estimated " + mib(bytes) + " MiB at quadrature level " + std::to_string(level) +
+                                       "; this server allows " + mib(max_bytes) + " MiB per job" +
+                                       (fits_at_one ? " (a lower quadrature level fits)" : " (a smaller mesh is needed)"));
+  } catch (const InvalidInputError&) {
+    return std::nullopt;  // an option the engine refuses: the run reports it with its pointer
+  }
 }
 
 void check_flow_available(const Job& job) {

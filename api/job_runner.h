@@ -27,6 +27,12 @@ struct RunSettings {
 /// `internal-error`. Never throws.
 void run_job(JobRegistry& registry, const RunTicket& ticket, BasisCache& cache, const RunSettings& settings);
 
+/// \brief The submit-time memory check: a 422 limit-exceeded problem if the job's estimated
+/// peak memory (estimate_flow_bytes, an upper estimate 1.3-1.9x the measured peak) is above
+/// `max_bytes`, else nullopt. It names /flow/quadrature_level (or /flow/quadrature_epsilon,
+/// whose rule chose the level) when the job would fit at level 1, else /mesh.
+std::optional<Problem> check_job_memory(const Job& job, std::size_t max_bytes);
+
 /// \brief Throws ProblemError (422 unsupported-option at /flow/type) if this build's engine
 /// cannot run the job's flow type. Decided once per flow type by asking the engine itself
 /// (run_flow on a one-quad mesh with max_steps 0), so it follows the engine as flows land.

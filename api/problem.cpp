@@ -53,6 +53,10 @@ Problem unsupported_option(std::string pointer, std::string detail) {
   return make(422, "unsupported-option", "Unsupported option", std::move(detail), std::move(pointer));
 }
 
+Problem limit_exceeded(std::string pointer, std::string detail) {
+  return make(422, "limit-exceeded", "Limit exceeded", std::move(detail), std::move(pointer));
+}
+
 ProblemError::ProblemError(Problem problem) : problem_(std::move(problem)) {
   what_ = problem_.title;
   if (problem_.pointer) what_ += problem_.pointer->empty() ? " at the top level" : " at " + *problem_.pointer;

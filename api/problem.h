@@ -66,6 +66,10 @@ Problem make_problem(int status, std::string_view slug, std::string title, std::
 /// engine does not offer), at `pointer`.
 Problem unsupported_option(std::string pointer, std::string detail);
 
+/// 422: the job asks for more than this server accepts (a mesh, a step count, a memory
+/// estimate above its limit), at `pointer`.
+Problem limit_exceeded(std::string pointer, std::string detail);
+
 /// \brief A Problem thrown: what the API layer raises for any request it refuses.
 class ProblemError : public std::exception {
  public:

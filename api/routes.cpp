@@ -228,11 +228,12 @@ Response ApiService::submit(const Request& request) const {
     return problem_response(make_problem(413, "payload-too-large", "Payload too large",
                                          "the body has " + std::to_string(request.body.size()) + " bytes; the limit is " +
                                              std::to_string(settings_.max_body_bytes)));
-  Job job = parse_job_text(request.body);  // ProblemError → 400 / 422
-  check_flow_available(job);               // 422 at /flow/type for flows this build lacks
+  Job job = parse_job_text(request.body, settings_.job_limits);  // ProblemError → 400 / 422
+  check_flow_available(job);                                     // 422 at /flow/type for flows this build lacks
   if (job.flow.type != FlowType::None && job.flow.max_steps > settings_.max_steps)
-    return problem_response(unsupported_option("/flow/max_steps", "max_steps is at most " + std::to_string(settings_.max_steps) +
-                                                                      " on this server, not " + std::to_string(job.flow.max_steps)));
+    return problem_response(limit_exceeded("/flow/max_steps", "max_steps is at most " + std::to_string(settings_.max_steps) +
+                                                                  " on this server, not " + std::to_string(job.flow.max_steps)));
+  if (auto refused = check_job_memory(job, settings_.max_job_bytes)) return problem_response(*refused);
   const auto id = registry_.submit(std::move(job), caller(request).value_or(""));
   if (!id) {
     if (registry_.closed())
@@ -393,6 +394,12 @@ Response ApiService::info() const {
                        {"finished_jobs_spill_bytes", registry_.limits().finished_jobs_spill_bytes},
                        {"job_metrics_memory_bytes", registry_.limits().job_metrics_memory_bytes},
                        {"max_steps", settings_.max_steps},
+                       {"max_json_depth", settings_.job_limits.max_depth},
+                       {"max_vertices", settings_.job_limits.max_vertices},
+                       {"max_faces", settings_.job_limits.max_faces},
+                       {"max_curves", settings_.job_limits.max_curves},
+                       {"max_document_bytes", settings_.job_limits.max_document_bytes},
+                       {"max_job_bytes", settings_.max_job_bytes},
                        // "api-keys": jobs are visible to the key that made them only.
                        {"auth", keys_.empty() ? "none" : "api-keys"},
                        {"max_level", 6}}}};

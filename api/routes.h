@@ -31,7 +31,12 @@ struct ServiceSettings {
   std::string api_key;
   /// Largest flow.max_steps a job may ask for (422 at /flow/max_steps beyond): with the metrics
   /// spill this bounds a job's history (112 bytes a row on disk) whatever its tolerance.
-  int max_steps = 1'000'000;
+  int max_steps = 100'000;
+  /// What one job document may hold (depth, mesh size, parsed size; api/job.h).
+  JobLimits job_limits;
+  /// A job whose estimated peak memory (engine/flow/memory_estimate.h) is above this is
+  /// refused at submit (422 limit-exceeded naming /flow/quadrature_level or /mesh).
+  std::size_t max_job_bytes = std::size_t{4} << 30;
   std::vector<std::string> cors_origins;   // allowed Origins; "*" allows any
   int retry_after_seconds = 5;             // Retry-After of 503 queue-full
   /// DELETE of a running job waits this long for it to stop (then answers 202).

@@ -4,9 +4,11 @@
 //                 Fig. 1 (Willmore) basis 3.02 s, assembly 0.76 s/step, solve 0.0117 s/step;
 //                 Fig. 6 (Willmore) basis 4.87 s, assembly 0.87 s/step, solve 0.0138 s/step;
 //                 Fig. 7 (Willmore) basis 26.1 s, assembly 11.88 s/step, solve 0.183 s/step.
+#include <atomic>
 #include <benchmark/benchmark.h>
 
 #include "bench/seed_meshes.h"
+#include "engine/core/interruption.h"
 #include "engine/core/errors.h"
 #include "engine/fem/basis_table.h"
 #include "engine/fem/knot_geometry.h"
@@ -42,6 +44,19 @@ BENCHMARK_CAPTURE(BM_BasisTable, fig9, bench::kFig9)->Unit(benchmark::kMilliseco
 BENCHMARK_CAPTURE(BM_BasisTable, fig1, bench::kFig1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BasisTable, fig6, bench::kFig6)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BasisTable, fig7, bench::kFig7)->Unit(benchmark::kMillisecond);
+
+/// The same build with a cancel flag and a deadline that never fire (a service job's build:
+/// checked per element, so a cancel stops it within milliseconds); compare with BM_BasisTable.
+void BM_BasisTableInterruptible(benchmark::State& state, bench::SeedSize size) {
+  const ControlMesh m = bench::seed_sheet(size);
+  const Topology t = build_topology(m);
+  std::atomic<bool> never{false};
+  const Interruption checking(&never, std::chrono::steady_clock::now() + std::chrono::hours(24));
+  for (auto _ : state) benchmark::DoNotOptimize(build_basis_table(t, 1, checking).num_knots());
+  state.counters["faces"] = t.num_faces();
+}
+BENCHMARK_CAPTURE(BM_BasisTableInterruptible, fig1, bench::kFig1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BasisTableInterruptible, fig7, bench::kFig7)->Unit(benchmark::kMillisecond);
 
 /// Seconds spent in each part of the timed steps of a flow.
 struct StepTimes {

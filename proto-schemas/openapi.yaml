@@ -50,7 +50,7 @@ components:
       in: path
       required: true
       description: The job id.
-      schema: { type: string, pattern: "^[0-9a-f]{16}$" }
+      schema: { type: string, pattern: "^[0-9a-f]{32}$" }
   headers:
     RetryAfter:
       description: Seconds after which to retry.

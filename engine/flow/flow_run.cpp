@@ -102,7 +102,8 @@ FlowResult run_flow(const Topology& t, const Points& X0, const std::vector<Featu
 
   const Interruption interruption = context.interruption();
   auto report = [&](const StepMetrics& row) {
-    result.history.push_back(row);
+    if (context.keep_history || result.history.empty()) result.history.push_back(row);
+    else result.history.back() = row;
     if (context.observer) context.observer(row);
   };
   auto finish = [&](StopReason why, std::string message) {

@@ -68,11 +68,16 @@ struct FlowContext {
   /// Threads the run may use for its per-step loops (knot geometry, assembly). The
   /// results equal those of one thread to rounding; the linear solves stay on one thread.
   int threads = 1;
+  /// Whether FlowResult::history keeps every row. A caller whose observer stores the rows
+  /// (the service's registry, which bounds their memory) sets false: the history then holds
+  /// only the latest row, and a long run costs no memory per step here.
+  bool keep_history = true;
 };
 
 struct FlowResult {
   Points X;                          // the final control points M(0)
   std::vector<StepMetrics> history;  // step 0, every iteration, and the final row at level k+1
+                                     // (only the latest row without FlowContext::keep_history)
   StopReason stop = StopReason::MaxSteps;
   std::string message;               // why it stopped, in words
   int quadrature_level = 0;          // k of the flow

@@ -69,7 +69,7 @@ std::size_t estimate_flow_bytes(const Topology& t, const FlowOptions& options, i
   // The basis table: values (6 derivatives per support vertex), their offsets, the weights
   // and faces per knot; the values reserved 8 % beyond their size (build_basis_table).
   auto table_bytes = [&](double kpe) {
-    return 1.08 * E * kpe * (kNumDerivatives * mean_support * 8 + 8 + 8 + 4) + 8.0 * c.support_sum;
+    return 1.08 * E * kpe * (static_cast<double>(kNumDerivatives) * mean_support * 8 + 8 + 8 + 4) + 8.0 * c.support_sum;
   };
   const double table = table_bytes(knots_per_element);
   const double geometry = E * knots_per_element * sizeof(KnotGeometry);
@@ -100,7 +100,7 @@ std::size_t estimate_flow_bytes(const Topology& t, const FlowOptions& options, i
   // and the steppers are gone by then).
   const double final_batch = 1 << 14;  // knots per batch
   const double finishing = table + refinement_bytes(t, k + 1) +
-                           final_batch * (kNumDerivatives * mean_support * 8 + 20 + sizeof(KnotGeometry));
+                           final_batch * (static_cast<double>(kNumDerivatives) * mean_support * 8 + 20 + sizeof(KnotGeometry));
   // MCF's pattern lives in the cached topology for every flow.
   const double mcf_pattern = 12.0 * c.pairs + 4.0 * E * mean_support * mean_support;
   const double peak = std::max({building, stepping, finishing}) + mcf_pattern;

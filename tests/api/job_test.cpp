@@ -29,7 +29,7 @@ json full_job() {
       {"name", "pavilion-roof"},
       {"mesh", hybrid_mesh()},
       {"curves",
-       {{{"vertices", {0, 1, 4}}, {"conormals", {{0, 0, 1}, {0, 0, 0}, {0, 0.5, 1}}}},
+       {{{"vertices", {0, 1, 4}}, {"conormals", {{0, 0, 1}, {0, 0, 0}, {0, 0.6, 0.8}}}},
         {{"vertices", {1, 2}}, {"closed", false}, {"conormals", {{0, 1, 0}, {0, 1, 0}}}, {"conormals_right", {{0, -1, 0}, {0, -1, 0}}}}}},
       {"corners", {0, 4}},
       {"flow",
@@ -89,7 +89,7 @@ TEST(ParseJob, FullHybridJob) {
   EXPECT_EQ(job.mesh.curves[0].vertices, (std::vector<int>{0, 1, 4}));
   EXPECT_FALSE(job.mesh.curves[0].closed);
   ASSERT_EQ(job.mesh.curves[0].conormals.size(), 3u);
-  EXPECT_EQ(job.mesh.curves[0].conormals[2], Eigen::Vector3d(0, 0.5, 1));
+  EXPECT_EQ(job.mesh.curves[0].conormals[2], Eigen::Vector3d(0, 0.6, 0.8));
   EXPECT_EQ(job.mesh.curves[0].conormals[1], Eigen::Vector3d::Zero());  // zero: no control, accepted
   EXPECT_TRUE(job.mesh.curves[0].conormals_right.empty());
   ASSERT_EQ(job.mesh.curves[1].conormals_right.size(), 2u);

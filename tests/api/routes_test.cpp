@@ -377,7 +377,37 @@ TEST(Routes, MaxStepsAboveTheServerLimitIsRefused) {
   job["flow"]["max_steps"] = 1000;
   EXPECT_EQ(s.call("POST", "/v1/jobs", job.dump()).status, 202);
   job["flow"] = {{"type", "mean_curvature"}, {"max_steps", 2147483647}, {"tolerance", 1e-300}};
-  EXPECT_EQ(Service().call("POST", "/v1/jobs", job.dump()).status, 422);  // the default limit, 1,000,000
+  EXPECT_EQ(Service().call("POST", "/v1/jobs", job.dump()).status, 422);  // the default limit, 100,000
+}
+
+// Issue 14, reproducer 4 (the job part): 400 quads at quadrature level 4 peaked at 2.75 GB and
+// 1600 quads hit bad_alloc. A job whose estimated peak is above the per-job limit is refused at
+// submit, naming what to lower.
+TEST(Routes, AJobAboveThePerJobMemoryLimitIsRefusedAtSubmit) {
+  json job;
+  job["mesh"]["vertices"] = json::array();
+  job["mesh"]["faces"] = json::array();
+  const int n = 20;  // a 20 x 20 quad sheet
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) job["mesh"]["vertices"].push_back({i, j, 0});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i;
+      job["mesh"]["faces"].push_back({a, a + 1, a + n + 2, a + n + 1});
+    }
+  job["flow"] = {{"type", "mean_curvature"}, {"quadrature_level", 4}};
+  ServiceSettings settings;
+  settings.max_job_bytes = 256u << 20;  // the level-4 job needs ~0.7 GB, level 1 a few MB
+  Service s(settings);
+  const Response refused = s.call("POST", "/v1/jobs", job.dump());
+  ASSERT_EQ(refused.status, 422) << refused.body;
+  EXPECT_EQ(body_of(refused).at("type"), "https://subflow.dev/problems/limit-exceeded");
+  EXPECT_EQ(body_of(refused).at("pointer"), "/flow/quadrature_level");
+  job["flow"]["quadrature_level"] = 1;
+  EXPECT_EQ(s.call("POST", "/v1/jobs", job.dump()).status, 202);
+  settings.max_job_bytes = 1u << 20;  // nothing fits: the mesh is too large
+  job["flow"]["quadrature_level"] = 4;
+  EXPECT_EQ(body_of(Service(settings).call("POST", "/v1/jobs", job.dump())).at("pointer"), "/mesh");
 }
 
 TEST(Routes, InfoReportsEveryLimit) {
@@ -388,8 +418,13 @@ TEST(Routes, InfoReportsEveryLimit) {
   EXPECT_EQ(limits.at("finished_jobs_bytes"), keyed.registry.limits().finished_jobs_bytes);
   EXPECT_EQ(limits.at("finished_jobs_spill_bytes"), keyed.registry.limits().finished_jobs_spill_bytes);
   EXPECT_EQ(limits.at("job_metrics_memory_bytes"), 4u << 20);
-  EXPECT_EQ(limits.at("max_steps"), 1000000);
+  EXPECT_EQ(limits.at("max_steps"), 100000);
   EXPECT_EQ(limits.at("auth"), "api-keys");
+  EXPECT_EQ(limits.at("max_json_depth"), JobLimits{}.max_depth);
+  EXPECT_EQ(limits.at("max_vertices"), JobLimits{}.max_vertices);
+  EXPECT_EQ(limits.at("max_faces"), JobLimits{}.max_faces);
+  EXPECT_EQ(limits.at("max_document_bytes"), JobLimits{}.max_document_bytes);
+  EXPECT_EQ(limits.at("max_job_bytes"), settings.max_job_bytes);
   EXPECT_EQ(body_of(Service().call("GET", "/v1/info")).at("limits").at("auth"), "none");
   const std::string prom = keyed.call("GET", "/metrics").body;
   for (const char* family : {"subflow_finished_jobs_bytes ", "subflow_finished_jobs_spill_bytes ", "subflow_jobs_forgotten_total "})

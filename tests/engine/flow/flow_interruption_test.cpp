@@ -109,11 +109,25 @@ TEST(FlowInterruption, DeadlineDuringTheBuildEndsAsTimeLimit) {
 TEST(FlowInterruption, CancelDuringTheFinalFiguresStopsPromptly) {
   const ControlMesh m = bent_sheet(20);
   const Topology t = build_topology(m);
-  DelayedCancel cancel(1200ms);  // the level-3 table takes about 0.6 s, the level-4 figures several
+  // Cancel 100 ms after the step-0 row: the level-4 figures, which follow it at once, take
+  // seconds (a delay from the start instead depended on how fast the level-3 table was built).
+  std::atomic<bool> flag{false};
+  std::atomic<Clock::rep> set_at{0};
+  std::jthread canceller;
   FlowContext context;
-  context.cancel = &cancel.flag;
+  context.cancel = &flag;
+  context.observer = [&](const StepMetrics& row) {
+    if (row.step == 0 && !canceller.joinable())
+      canceller = std::jthread([&] {
+        std::this_thread::sleep_for(100ms);
+        set_at = Clock::now().time_since_epoch().count();
+        flag = true;
+      });
+  };
   const FlowResult r = run_flow(t, m.positions, willmore_level(3, 0), context);
-  const double latency = seconds(Clock::now() - cancel.set_at);
+  ASSERT_TRUE(canceller.joinable());
+  canceller.join();
+  const double latency = seconds(Clock::now() - Clock::time_point(Clock::duration(set_at.load())));
   std::cout << "cancel during the final figures: stopped " << latency * 1e3 << " ms after the flag, " << r.message << "\n";
   EXPECT_EQ(r.stop, StopReason::Cancelled) << r.message;
   EXPECT_LT(latency, kLatencyLimit);
@@ -160,24 +174,8 @@ TEST(FlowInterruption, CancelledCacheBuildLeavesNoEntryAndAWaitingJobFinishes) {
   EXPECT_EQ(rb.history.size(), 3u);      // step 0, step 1, the final row
 }
 
-TEST(FlowInterruption, TheBuildIsNotSlowedByTheChecks) {
-  // A never-firing interruption with a deadline (a clock read per element) against none.
-  const ControlMesh m = bent_sheet(20);
-  const Topology t = build_topology(m);
-  std::atomic<bool> never{false};
-  const Interruption checking(&never, Clock::now() + 1h);
-  double plain = 1e9, checked = 1e9;
-  for (int i = 0; i < 2; ++i) {
-    auto t0 = Clock::now();
-    build_basis_table(t, 3);
-    plain = std::min(plain, seconds(Clock::now() - t0));
-    t0 = Clock::now();
-    build_basis_table(t, 3, checking);
-    checked = std::min(checked, seconds(Clock::now() - t0));
-  }
-  std::cout << "level-3 build, 400 quads: " << plain << " s without checks, " << checked << " s with\n";
-  EXPECT_LT(checked, 1.25 * plain + 0.02);  // shared cores: timing noise of several per cent
-}
+// The cost of the checks in the build is measured in bench/ (BM_BasisTableInterruptible against
+// BM_BasisTable), not here: a timed comparison in a parallel test run is noise.
 
 }  // namespace
 }  // namespace subflow
