@@ -304,44 +304,6 @@ Response ApiService::job_route(const Request& request, const std::string& id, co
   return not_found("no resource at " + request.path);
 }
 
-Response ApiService::result(const Request& request, const std::string& id) const {
-  const ResultLookup found = registry_.result(id);
-  using Kind = ResultLookup::Kind;
-  switch (found.kind) {
-    case Kind::NotFound: return not_found("no job " + id);
-    case Kind::NotReady:
-      return problem_response(make_problem(409, "result-not-ready", "Result not ready",
-                                           "the job is " + std::string(to_string(found.state)) + "; follow /v1/jobs/" + id + "/events"));
-    case Kind::NoResult:
-      return problem_response(make_problem(409, "no-result", "No result",
-                                           "the job " + std::string(to_string(found.state)) + " without a result"));
-    case Kind::Expired:
-      return problem_response(make_problem(410, "result-expired", "Result expired",
-                                           "the result of job " + id + " was deleted or passed its time-to-live"));
-    case Kind::Ready: break;
-  }
-  OutputOptions out = found.output;
-  if (const auto v = request.param("format")) {
-    const auto f = output_format_from_string(*v);
-    if (!f) return invalid_query("format", "format is glb, gltf or obj, not '" + *v + "'");
-    out.format = *f;
-  }
-  if (const auto v = request.param("surface")) {
-    const auto s = surface_kind_from_string(*v);
-    if (!s) return invalid_query("surface", "surface is limit or control, not '" + *v + "'");
-    out.surface = *s;
-  }
-  if (const auto v = request.param("level")) {
-    const auto n = parse_number<int>(*v);
-    if (!n || *n < 0 || *n > 6) return invalid_query("level", "level is a whole number from 0 to 6, not '" + *v + "'");
-    out.level = *n;
-  }
-  const auto bytes = found.result->render(out.format, out.surface, out.level);
-  Response r = text_response(media_type(out.format), *bytes);
-  r.set_header("Content-Disposition", "attachment; filename=\"" + id + "." + extension(out.format) + "\"");
-  return r;
-}
-
 Response ApiService::info() const {
   json flows = json::array();
   for (FlowType t : {FlowType::None, FlowType::MeanCurvature, FlowType::Willmore}) {

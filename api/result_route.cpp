@@ -1,0 +1,82 @@
+// GET /v1/jobs/{id}/result (API.md "Result"): kept apart from api/routes.cpp because its
+// rendering budget and the deferral to the server's render pool are the server hardening's
+// (issue 14), while the other routes evolve with the registry.
+
+#include <charconv>
+
+#include "api/routes.h"
+#include "engine/core/text.h"
+#include "engine/io/gltf.h"
+
+namespace subflow {
+namespace {
+
+using nlohmann::json;
+
+Response not_found(const std::string& what) { return problem_response(make_problem(404, "not-found", "Not found", what)); }
+
+Response invalid_query(const std::string& parameter, const std::string& detail) {
+  Problem p = make_problem(400, "invalid-query", "Invalid query parameter", detail);
+  Response r = problem_response(p);
+  json body = p.to_json();
+  body["parameter"] = escape_bytes(parameter);
+  r.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
+  return r;
+}
+
+Response text_response(std::string content_type, std::string body) {
+  Response r;
+  r.set_header("Content-Type", std::move(content_type));
+  r.body = std::move(body);
+  return r;
+}
+
+template <class T>
+std::optional<T> parse_number(const std::string& s) {
+  T v{};
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size() || s.empty()) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+Response ApiService::result(const Request& request, const std::string& id) const {
+  const ResultLookup found = registry_.result(id);
+  using Kind = ResultLookup::Kind;
+  switch (found.kind) {
+    case Kind::NotFound: return not_found("no job " + id);
+    case Kind::NotReady:
+      return problem_response(make_problem(409, "result-not-ready", "Result not ready",
+                                           "the job is " + std::string(to_string(found.state)) + "; follow /v1/jobs/" + id + "/events"));
+    case Kind::NoResult:
+      return problem_response(make_problem(409, "no-result", "No result",
+                                           "the job " + std::string(to_string(found.state)) + " without a result"));
+    case Kind::Expired:
+      return problem_response(make_problem(410, "result-expired", "Result expired",
+                                           "the result of job " + id + " was deleted or passed its time-to-live"));
+    case Kind::Ready: break;
+  }
+  OutputOptions out = found.output;
+  if (const auto v = request.param("format")) {
+    const auto f = output_format_from_string(*v);
+    if (!f) return invalid_query("format", "format is glb, gltf or obj, not '" + *v + "'");
+    out.format = *f;
+  }
+  if (const auto v = request.param("surface")) {
+    const auto s = surface_kind_from_string(*v);
+    if (!s) return invalid_query("surface", "surface is limit or control, not '" + *v + "'");
+    out.surface = *s;
+  }
+  if (const auto v = request.param("level")) {
+    const auto n = parse_number<int>(*v);
+    if (!n || *n < 0 || *n > 6) return invalid_query("level", "level is a whole number from 0 to 6, not '" + *v + "'");
+    out.level = *n;
+  }
+  const auto bytes = found.result->render(out.format, out.surface, out.level);
+  Response r = text_response(media_type(out.format), *bytes);
+  r.set_header("Content-Disposition", "attachment; filename=\"" + id + "." + extension(out.format) + "\"");
+  return r;
+}
+
+}  // namespace subflow
