@@ -4,6 +4,8 @@
 // back; everything between is a pure function, unit-tested in tests/api/.
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <map>
 #include <optional>
 #include <string>
@@ -40,6 +42,13 @@ struct Response {
   std::vector<std::pair<std::string, std::string>> headers;  // Content-Type among them
   std::string body;
   std::optional<EventStream> stream;  // set: status and headers go first, then the stream
+  /// Set: the body instead of `body`, shared rather than copied (a rendering of many MB that a
+  /// cache keeps and several downloads send at once).
+  std::shared_ptr<const std::string> shared_body;
+  /// Set: work too slow for the request threads (rendering a result). The server runs it on
+  /// its render pool and sends what it returns instead; the headers set here (CORS) are added
+  /// to that response where it lacks them.
+  std::function<Response()> deferred;
 
   /// The first value of a header (case-insensitive name), or "".
   std::string header(std::string_view name) const;

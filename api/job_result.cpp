@@ -1,5 +1,7 @@
 #include "api/job_result.h"
 
+#include <algorithm>
+#include <atomic>
 #include <utility>
 
 #include "engine/fem/vertex_curvature.h"
@@ -37,24 +39,43 @@ std::string render_surface(const Tessellation& tess, OutputFormat format, const 
   return {};
 }
 
+namespace {
+std::atomic<std::uint64_t> next_serial{1};
+}  // namespace
+
 JobResult::JobResult(Topology topology, Points X, std::string name, nlohmann::json extras)
-    : topology_(std::move(topology)), X_(std::move(X)), name_(std::move(name)), extras_(std::move(extras)) {}
+    : topology_(std::move(topology)), X_(std::move(X)), name_(std::move(name)), extras_(std::move(extras)), serial_(next_serial++) {}
 
 std::shared_ptr<const std::string> JobResult::render(OutputFormat format, SurfaceKind surface, int level) {
   if (surface == SurfaceKind::Control) level = 0;  // the control mesh has no level
   const auto key = std::make_tuple(static_cast<int>(format), static_cast<int>(surface), level);
   std::lock_guard lock(mutex_);
-  if (const auto it = renders_.find(key); it != renders_.end()) return it->second;
+  if (const auto it = renders_.find(key); it != renders_.end())
+    if (auto alive = it->second.lock()) return alive;
   const Tessellation tess = result_surface(topology_, X_, surface, level);
   auto bytes = std::make_shared<const std::string>(render_surface(tess, format, GltfOptions{name_, extras_}));
-  renders_.emplace(key, bytes);
+  renders_[key] = bytes;
   return bytes;
+}
+
+std::size_t JobResult::estimated_bytes(OutputFormat format, SurfaceKind surface, int level) const {
+  // Per level-`level` face of a quad patch (a triangle patch has fewer): about one output
+  // vertex (position, normal, curvature) and one face. Measured at level 6 on the examples
+  // (tests/server/render_budget_test.cpp): glb ~52, gltf (base64) ~70, obj ~170 bytes; the
+  // factors here are those rounded up, so the estimate is an upper bound within ~20 %.
+  std::size_t per_face = 64;
+  if (format == OutputFormat::Gltf) per_face = 88;
+  else if (format == OutputFormat::Obj) per_face = 200;
+  const std::size_t faces = static_cast<std::size_t>(topology_.num_faces()) *
+                            (surface == SurfaceKind::Control ? 1 : std::size_t{1} << (2 * std::max(level, 0)));
+  return 4096 + extras_.dump().size() + faces * per_face;
 }
 
 std::size_t JobResult::rendered_bytes() const {
   std::lock_guard lock(mutex_);
   std::size_t n = 0;
-  for (const auto& [key, bytes] : renders_) n += bytes->size();
+  for (const auto& [key, weak] : renders_)
+    if (const auto bytes = weak.lock()) n += bytes->size();
   return n;
 }
 

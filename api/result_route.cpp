@@ -3,7 +3,9 @@
 // (issue 14), while the other routes evolve with the registry.
 
 #include <charconv>
+#include <new>
 
+#include "api/render_cache.h"
 #include "api/routes.h"
 #include "engine/core/text.h"
 #include "engine/io/gltf.h"
@@ -37,6 +39,18 @@ std::optional<T> parse_number(const std::string& s) {
   const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || p != s.data() + s.size() || s.empty()) return std::nullopt;
   return v;
+}
+
+/// 422 at the `level` parameter (problem+json with `parameter`, like invalid_query).
+Response render_too_large(int level, std::size_t estimate, std::size_t limit) {
+  Problem p = make_problem(422, "render-too-large", "Rendering too large",
+                           "the rendering at level " + std::to_string(level) + " would take about " + std::to_string(estimate >> 20) +
+                               " MiB; the limit is " + std::to_string(limit >> 20) + " MiB: ask for a lower level");
+  Response r = problem_response(p);
+  json body = p.to_json();
+  body["parameter"] = "level";
+  r.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
+  return r;
 }
 
 }  // namespace
@@ -73,9 +87,40 @@ Response ApiService::result(const Request& request, const std::string& id) const
     if (!n || *n < 0 || *n > 6) return invalid_query("level", "level is a whole number from 0 to 6, not '" + *v + "'");
     out.level = *n;
   }
-  const auto bytes = found.result->render(out.format, out.surface, out.level);
-  Response r = text_response(media_type(out.format), *bytes);
-  r.set_header("Content-Disposition", "attachment; filename=\"" + id + "." + extension(out.format) + "\"");
+  if (out.surface == SurfaceKind::Control) out.level = 0;  // the control mesh has no level
+  // Refused before anything is built: one level more is four times the bytes, and a rendering
+  // beyond the budget would take memory from every other request.
+  if (const std::size_t estimate = found.result->estimated_bytes(out.format, out.surface, out.level);
+      estimate > settings_.max_render_bytes)
+    return render_too_large(out.level, estimate, settings_.max_render_bytes);
+
+  const auto respond = [id, out](std::shared_ptr<const std::string> bytes) {
+    Response r;
+    r.set_header("Content-Type", media_type(out.format));
+    r.set_header("Content-Disposition", "attachment; filename=\"" + id + "." + extension(out.format) + "\"");
+    r.shared_body = std::move(bytes);
+    return r;
+  };
+  const std::shared_ptr<RenderCache> cache = settings_.render_cache;
+  if (!cache) {
+    const auto bytes = found.result->render(out.format, out.surface, out.level);
+    Response r = text_response(media_type(out.format), *bytes);
+    r.set_header("Content-Disposition", "attachment; filename=\"" + id + "." + extension(out.format) + "\"");
+    return r;
+  }
+  if (auto kept = cache->find(*found.result, out.format, out.surface, out.level)) return respond(std::move(kept));
+  auto render = [cache, result = found.result, out, respond]() -> Response {
+    try {
+      return respond(cache->get(*result, out.format, out.surface, out.level));
+    } catch (const std::bad_alloc&) {
+      return problem_response(make_problem(503, "out-of-memory", "Out of memory", "the rendering did not fit in memory; retry later"));
+    } catch (const std::exception& e) {
+      return problem_response(make_problem(500, "internal-error", "Internal error", e.what()));
+    }
+  };
+  if (!settings_.defer_renders) return render();
+  Response r;
+  r.deferred = std::move(render);
   return r;
 }
 

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,8 @@
 #include "engine/flow/basis_cache.h"
 
 namespace subflow {
+
+class RenderCache;
 
 struct ServiceSettings {
   std::string version = "0.0.0";
@@ -31,6 +34,14 @@ struct ServiceSettings {
   /// The built web front-end (web/dist) served at "/" and every non-API path (api/static_site.h);
   /// empty or without index.html: "/" is a small built-in page saying how to build it.
   std::string web_root;
+  /// Renderings of results kept across jobs within a byte budget (api/render_cache.h); null:
+  /// none kept beyond the downloads that hold them.
+  std::shared_ptr<RenderCache> render_cache;
+  /// A rendering whose estimated size exceeds this is refused (422 at the `level` parameter).
+  std::size_t max_render_bytes = std::size_t{256} << 20;
+  /// true: a rendering the cache does not hold is returned as Response::deferred, for the
+  /// server to run off its request threads; false: rendered inside handle().
+  bool defer_renders = false;
 };
 
 class ApiService {

@@ -37,6 +37,14 @@ struct ServerConfig {
   std::chrono::seconds idle_timeout{30};    // --idle-timeout: keep-alive and read/write timeout
   std::chrono::milliseconds sse_keepalive{15000};  // --sse-keepalive: comment lines on quiet streams
   std::string web_root = default_web_root();       // --web-root: the built web front-end served at /
+  // Hardening (issue 14); flags and environment variables are parsed by the lead's change.
+  std::size_t render_threads = 1;                  // --render-threads: threads rendering results
+  std::size_t render_queue_capacity = 8;           // --render-queue-capacity: renders waiting; more get 503
+  std::size_t render_cache_bytes = std::size_t{256} << 20;  // --render-cache-bytes: kept renderings, all jobs
+  std::size_t max_render_bytes = std::size_t{256} << 20;    // --max-render-bytes: larger renders get 422
+  std::size_t max_connections = 256;               // --max-connections: more get 503 and are closed
+  double rate_limit = 50;                          // --rate-limit: requests/s per client address (0 = off)
+  double rate_limit_burst = 100;                   // --rate-limit-burst: requests a client may send at once
 };
 
 /// The usage text of `subflow serve`.

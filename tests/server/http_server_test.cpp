@@ -13,6 +13,7 @@
 #include <boost/beast/http.hpp>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -95,7 +96,7 @@ class SseClient {
     req.set(http::field::accept, "text/event-stream");
     if (last_event_id) req.set("Last-Event-ID", std::to_string(*last_event_id));
     http::write(socket_, req);
-    parser_.body_limit(boost::none);
+    parser_.body_limit(std::numeric_limits<std::uint64_t>::max());
     on_chunk_ = [this](std::uint64_t, beast::string_view body, beast::error_code&) {
       raw_.append(body.data(), body.size());
       return body.size();
@@ -157,6 +158,7 @@ class ServerTest : public ::testing::Test {
     c.shutdown_grace = 0s;
     c.sse_keepalive = 200ms;
     c.log_level = "warn";
+    c.rate_limit = 0;  // the helpers poll job status at 100 Hz
     return c;
   }
   void start(ServerConfig c = test_config()) {
@@ -184,7 +186,7 @@ class ServerTest : public ::testing::Test {
     http::write(socket, req);
     beast::flat_buffer buffer;
     http::response_parser<http::string_body> parser;
-    parser.body_limit(boost::none);
+    parser.body_limit(std::numeric_limits<std::uint64_t>::max());  // not none: Boost 1.74 compares none as the smallest limit
     parser.skip(verb == http::verb::head);
     http::read(socket, buffer, parser);
     beast::error_code ec;

@@ -1,0 +1,183 @@
+// Renderings of results (issue 14): a byte budget across jobs, a cap per rendering, renders off
+// the request threads, downloads cut only when the client stalls.
+
+#include <malloc.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <vector>
+
+#include "tests/server/hardening_fixture.h"
+
+namespace subflow {
+namespace {
+
+using namespace testing_support;
+
+int env_level(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v ? std::atoi(v) : fallback;
+}
+
+TEST_F(HardeningTest, RenderLargerThanTheCapIsRefusedWith422NamingLevel) {
+  ServerConfig c = base_config();
+  c.max_render_bytes = 1u << 20;
+  start(c);
+  const std::string id = submit(catenoid_job(2));
+  ASSERT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
+  const HttpReply big = get("/v1/jobs/" + id + "/result?level=6&format=obj");
+  EXPECT_EQ(big.status, 422) << big.body;
+  EXPECT_EQ(big.headers.at("content-type"), "application/problem+json");
+  EXPECT_EQ(big.json_body().at("parameter"), "level");
+  EXPECT_EQ(get("/v1/jobs/" + id + "/result?level=1").status, 200);
+}
+
+TEST_F(HardeningTest, SizeEstimateIsAnUpperBoundWithinAFactorOfTwo) {
+  start(base_config());
+  const std::string id = submit(catenoid_job(2));
+  ASSERT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
+  const auto result = server_->registry().result(id).result;
+  ASSERT_TRUE(result);
+  for (int level : {2, 4})
+    for (OutputFormat f : {OutputFormat::Glb, OutputFormat::Gltf, OutputFormat::Obj}) {
+      const std::size_t actual = result->render(f, SurfaceKind::Limit, level)->size();
+      const std::size_t estimate = result->estimated_bytes(f, SurfaceKind::Limit, level);
+      EXPECT_LE(actual, estimate) << extension(f) << " level " << level;
+      EXPECT_GE(2 * actual, estimate) << extension(f) << " level " << level;
+      std::printf("%s level %d: %zu bytes, estimate %zu\n", extension(f), level, actual, estimate);
+    }
+}
+
+TEST_F(HardeningTest, MemoryStaysWithinTheRenderBudgetAcrossJobsAndFormats) {
+  const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 5);
+  ServerConfig c = base_config();
+  c.render_cache_bytes = 16u << 20;
+  start(c);
+  std::vector<std::string> ids;
+  for (int i = 0; i < 3; ++i) ids.push_back(submit(catenoid_job(2, "j" + std::to_string(i))));
+  for (const auto& id : ids) ASSERT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
+  get("/v1/jobs/" + ids[0] + "/result?level=1");  // warm up the paths once
+  malloc_trim(0);
+  const std::size_t before = proc_status_bytes("VmRSS");
+  std::size_t fetched = 0;
+  for (const auto& id : ids)
+    for (const char* format : {"glb", "gltf", "obj"}) {
+      const HttpReply r = get("/v1/jobs/" + id + "/result?level=" + std::to_string(level) + "&format=" + format);
+      ASSERT_EQ(r.status, 200) << r.body;
+      fetched += r.body.size();
+    }
+  malloc_trim(0);  // what the process keeps, not what the allocator caches
+  const std::size_t after = proc_status_bytes("VmRSS");
+  const std::size_t growth = after > before ? after - before : 0;
+  std::printf("fetched %zu MiB at level %d; RSS %zu -> %zu MiB (growth %zu MiB, budget %zu MiB, peak %zu MiB)\n", fetched >> 20,
+              level, before >> 20, after >> 20, growth >> 20, c.render_cache_bytes >> 20, proc_status_bytes("VmHWM") >> 20);
+  EXPECT_GT(fetched, 3 * c.render_cache_bytes);  // the budget is what bounds, not the sizes
+  EXPECT_LT(growth, c.render_cache_bytes + (24u << 20));
+}
+
+/// Latencies of GET /v1/info (ms) while `busy` holds.
+std::vector<double> info_latencies(HardeningTest* t, const std::function<HttpReply(const std::string&)>& get,
+                                   const std::atomic<bool>& busy) {
+  std::vector<double> ms;
+  while (busy) {
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_EQ(get("/v1/info").status, 200);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    std::this_thread::sleep_for(5ms);
+  }
+  (void)t;
+  return ms;
+}
+
+TEST_F(HardeningTest, RendersDoNotStarveCheapRequests) {
+  const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 5);
+  start(base_config());
+  const std::string a = submit(catenoid_job(2, "a")), b = submit(catenoid_job(2, "b"));
+  ASSERT_EQ(wait_state(a, "succeeded").at("state"), "succeeded");
+  ASSERT_EQ(wait_state(b, "succeeded").at("state"), "succeeded");
+  std::atomic<int> left{2};
+  std::atomic<bool> busy{true};
+  std::vector<int> statuses(2);
+  auto render = [&](int i, const std::string& id) {
+    statuses[i] = get("/v1/jobs/" + id + "/result?format=obj&level=" + std::to_string(level)).status;
+    if (--left == 0) busy = false;
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  std::thread ra(render, 0, a), rb(render, 1, b);
+  std::this_thread::sleep_for(20ms);
+  std::vector<double> ms = info_latencies(this, [&](const std::string& t) { return get(t); }, busy);
+  ra.join();
+  rb.join();
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(statuses[0], 200);
+  EXPECT_EQ(statuses[1], 200);
+  ASSERT_FALSE(ms.empty());
+  std::sort(ms.begin(), ms.end());
+  const double p99 = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
+  std::printf("two level-%d renders took %.2f s; GET /v1/info: %zu requests, p50 %.2f ms, p99 %.2f ms, max %.2f ms\n", level, total,
+              ms.size(), ms[ms.size() / 2], p99, ms.back());
+  EXPECT_LT(p99, 250.0);
+}
+
+TEST_F(HardeningTest, FullRenderQueueAnswers503WithRetryAfter) {
+  ServerConfig c = base_config();
+  c.render_threads = 1;
+  c.render_queue_capacity = 0;
+  start(c);
+  const std::string a = submit(catenoid_job(2, "a")), b = submit(catenoid_job(2, "b"));
+  ASSERT_EQ(wait_state(a, "succeeded").at("state"), "succeeded");
+  ASSERT_EQ(wait_state(b, "succeeded").at("state"), "succeeded");
+  int first = 0;
+  std::thread slow([&] { first = get("/v1/jobs/" + a + "/result?format=obj&level=6").status; });
+  std::this_thread::sleep_for(300ms);
+  const HttpReply busy = get("/v1/jobs/" + b + "/result?format=obj&level=5");
+  EXPECT_EQ(busy.status, 503) << busy.body;
+  EXPECT_EQ(busy.headers.count("retry-after"), 1u);
+  EXPECT_EQ(busy.json_body().at("type").get<std::string>().find("render-queue-full") != std::string::npos, true);
+  EXPECT_EQ(get("/v1/info").status, 200);
+  slow.join();
+  EXPECT_EQ(first, 200);
+  EXPECT_EQ(get("/v1/jobs/" + a + "/result?format=obj&level=6").status, 200);  // now kept: no render needed
+}
+
+TEST_F(HardeningTest, SlowReaderGetsTheWholeDownloadPastTheIdleTimeout) {
+  ServerConfig c = base_config();
+  c.idle_timeout = 1s;
+  start(c);
+  const std::string id = submit(catenoid_job(2));
+  ASSERT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
+  asio::io_context ioc;
+  tcp::socket socket(ioc);
+  socket.open(tcp::v4());
+  socket.set_option(asio::socket_base::receive_buffer_size(32 * 1024));  // the kernel must not absorb the body
+  socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
+  set_timeout(socket, 30);
+  const std::string target = "/v1/jobs/" + id + "/result?format=obj&level=5";
+  asio::write(socket, asio::buffer("GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
+  // ~2 MB/s: 64 KiB every 32 ms.
+  std::string raw;
+  char buf[65536];
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    beast::error_code ec;
+    const std::size_t n = socket.read_some(asio::buffer(buf), ec);
+    raw.append(buf, n);
+    if (ec) break;
+    std::this_thread::sleep_for(32ms);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::size_t header_end = raw.find("\r\n\r\n");
+  ASSERT_NE(header_end, std::string::npos);
+  EXPECT_EQ(status_of(raw), 200);
+  const std::string head = raw.substr(0, header_end);
+  const std::size_t cl = head.find("Content-Length: ");
+  ASSERT_NE(cl, std::string::npos);
+  const std::size_t length = std::stoull(head.substr(cl + 16));
+  std::printf("%zu bytes in %.2f s with a 1 s idle timeout\n", length, seconds);
+  EXPECT_GT(seconds, 2.0);  // longer than the idle timeout, or the test proves nothing
+  EXPECT_EQ(raw.size() - header_end - 4, length);
+}
+
+}  // namespace
+}  // namespace subflow

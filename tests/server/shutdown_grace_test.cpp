@@ -1,0 +1,39 @@
+// Graceful shutdown (issue 14): during the grace period reads go on (status, results of jobs
+// that finish meanwhile, events, health), new jobs and /readyz get 503; streams end with `done`.
+
+#include "tests/server/hardening_fixture.h"
+
+namespace subflow {
+namespace {
+
+using namespace testing_support;
+
+TEST_F(HardeningTest, DuringTheGraceReadsAreServedAndFinishedResultsDownload) {
+  ServerConfig c = base_config();
+  c.shutdown_grace = 5s;
+  start(c);
+  const std::string slow = submit(catenoid_job(0, "slow"));
+  ASSERT_EQ(wait_state(slow, "running").at("state"), "running");
+  const std::string quick = submit(catenoid_job(60, "quick"));  // ~0.5 s
+  ASSERT_EQ(wait_state(quick, "running").at("state"), "running");
+  std::thread stopper([&] { server_->stop(); });
+  std::this_thread::sleep_for(200ms);
+  const HttpReply post = request(http::verb::post, "/v1/jobs", catenoid_job(2));
+  EXPECT_EQ(post.status, 503);
+  EXPECT_NE(post.body.find("shutting-down"), std::string::npos) << post.body;
+  EXPECT_EQ(get("/readyz").status, 503);
+  EXPECT_EQ(get("/healthz").status, 200);
+  EXPECT_EQ(get("/metrics").status, 200);
+  EXPECT_EQ(wait_state(quick, "succeeded", 10s).at("state"), "succeeded");
+  const HttpReply result = get("/v1/jobs/" + quick + "/result?level=2");
+  EXPECT_EQ(result.status, 200);
+  EXPECT_GT(result.body.size(), 1000u);
+  // The slow job runs until the grace ends and is cancelled; its stream ends with `done`.
+  const std::string events = raw_exchange(port_, "GET /v1/jobs/" + slow + "/events HTTP/1.0\r\n\r\n");
+  EXPECT_NE(events.find("event: done"), std::string::npos);
+  EXPECT_NE(events.find("cancelled"), std::string::npos);
+  stopper.join();
+}
+
+}  // namespace
+}  // namespace subflow
