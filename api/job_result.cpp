@@ -60,12 +60,12 @@ std::shared_ptr<const std::string> JobResult::render(OutputFormat format, Surfac
 
 std::size_t JobResult::estimated_bytes(OutputFormat format, SurfaceKind surface, int level) const {
   // Per level-`level` face of a quad patch (a triangle patch has fewer): about one output
-  // vertex (position, normal, curvature) and one face. Measured at level 6 on the examples
-  // (tests/server/render_budget_test.cpp): glb ~52, gltf (base64) ~70, obj ~170 bytes; the
-  // factors here are those rounded up, so the estimate is an upper bound within ~20 %.
-  std::size_t per_face = 64;
-  if (format == OutputFormat::Gltf) per_face = 88;
-  else if (format == OutputFormat::Obj) per_face = 200;
+  // vertex (position, normal, curvature) and one face. Measured on the catenoid at levels 2
+  // and 4 (tests/server/render_budget_test.cpp): glb 27-28, gltf (base64) 36-37, obj 122-128
+  // bytes; the factors here are those rounded up, so the estimate is an upper bound within ~25 %.
+  std::size_t per_face = 32;
+  if (format == OutputFormat::Gltf) per_face = 44;
+  else if (format == OutputFormat::Obj) per_face = 150;
   const std::size_t faces = static_cast<std::size_t>(topology_.num_faces()) *
                             (surface == SurfaceKind::Control ? 1 : std::size_t{1} << (2 * std::max(level, 0)));
   return 4096 + extras_.dump().size() + faces * per_face;

@@ -25,6 +25,7 @@ namespace {
 /// client is cut when it stops reading, not when a large download takes long (issue 14: at
 /// 1 MB/s a 54.6 MB glb was cut at 30 s).
 constexpr std::size_t kPiece = 64 * 1024;
+constexpr std::size_t kBigBody = 1024 * 1024;
 
 std::string_view sv(beast::string_view s) { return {s.data(), s.size()}; }
 
@@ -221,6 +222,15 @@ void HttpSession::send(Response r) {
   if (bodiless_status || method_ == "HEAD") body = kEmpty;
   const bool keep = keep_alive_ && !context_.stopping;
   res->keep_alive(keep);
+  if (body->size() > kBigBody && !send_buffer_capped_) {
+    // The kernel wakes a blocked writer only when a third of the send buffer is free; with an
+    // autotuned buffer of several MB a client reading at 1 MB/s would show no progress for
+    // over a second and be cut by the idle timeout. A bounded buffer makes progress visible
+    // (about every 170 KB) at little cost to throughput on the networks this serves.
+    beast::error_code ignored;
+    stream_.socket().set_option(asio::socket_base::send_buffer_size(512 * 1024), ignored);
+    send_buffer_capped_ = true;
+  }
   // The header and the first piece go out in one write (one segment for a small response).
   std::ostringstream header_text;
   header_text << res->base();
@@ -250,6 +260,7 @@ void HttpSession::write_body(Body body, std::size_t offset, std::size_t sent, bo
   stream_.async_write_some(asio::buffer(body->data() + offset, n),
                            [self = shared_from_this(), body, offset, sent, keep, status](beast::error_code ec, std::size_t written) mutable {
                              if (ec) {
+                               log_event(LogLevel::Debug, "download cut", {{"request_id", self->request_id_}, {"error", ec.message()}});
                                self->log_access(status, sent + written);
                                return self->do_close();
                              }

@@ -67,7 +67,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   std::string request_id_, method_, target_;
   unsigned version_ = 11;
-  bool keep_alive_ = true, closed_ = false, drain_on_close_ = false;
+  bool keep_alive_ = true, closed_ = false, drain_on_close_ = false, send_buffer_capped_ = false;
   Clock::time_point start_{};
   // SSE state (touched on the strand only)
   bool streaming_ = false, chunked_ = true, writing_ = false, ending_ = false;

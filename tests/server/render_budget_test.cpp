@@ -50,9 +50,9 @@ TEST_F(HardeningTest, SizeEstimateIsAnUpperBoundWithinAFactorOfTwo) {
 }
 
 TEST_F(HardeningTest, MemoryStaysWithinTheRenderBudgetAcrossJobsAndFormats) {
-  const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 5);
+  const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 4);  // 5 or 6 for a measurement
   ServerConfig c = base_config();
-  c.render_cache_bytes = 16u << 20;
+  c.render_cache_bytes = level >= 5 ? 32u << 20 : 8u << 20;
   start(c);
   std::vector<std::string> ids;
   for (int i = 0; i < 3; ++i) ids.push_back(submit(catenoid_job(2, "j" + std::to_string(i))));
@@ -73,7 +73,7 @@ TEST_F(HardeningTest, MemoryStaysWithinTheRenderBudgetAcrossJobsAndFormats) {
   std::printf("fetched %zu MiB at level %d; RSS %zu -> %zu MiB (growth %zu MiB, budget %zu MiB, peak %zu MiB)\n", fetched >> 20,
               level, before >> 20, after >> 20, growth >> 20, c.render_cache_bytes >> 20, proc_status_bytes("VmHWM") >> 20);
   EXPECT_GT(fetched, 3 * c.render_cache_bytes);  // the budget is what bounds, not the sizes
-  EXPECT_LT(growth, c.render_cache_bytes + (24u << 20));
+  EXPECT_LT(growth, c.render_cache_bytes + (16u << 20));
 }
 
 /// Latencies of GET /v1/info (ms) while `busy` holds.
@@ -91,7 +91,7 @@ std::vector<double> info_latencies(HardeningTest* t, const std::function<HttpRep
 }
 
 TEST_F(HardeningTest, RendersDoNotStarveCheapRequests) {
-  const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 5);
+  const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 4);  // 5 or 6 for a measurement
   start(base_config());
   const std::string a = submit(catenoid_job(2, "a")), b = submit(catenoid_job(2, "b"));
   ASSERT_EQ(wait_state(a, "succeeded").at("state"), "succeeded");
@@ -129,16 +129,17 @@ TEST_F(HardeningTest, FullRenderQueueAnswers503WithRetryAfter) {
   ASSERT_EQ(wait_state(a, "succeeded").at("state"), "succeeded");
   ASSERT_EQ(wait_state(b, "succeeded").at("state"), "succeeded");
   int first = 0;
-  std::thread slow([&] { first = get("/v1/jobs/" + a + "/result?format=obj&level=6").status; });
+  std::thread slow([&] { first = get("/v1/jobs/" + a + "/result?format=obj&level=5").status; });  // ~2 s
   std::this_thread::sleep_for(300ms);
-  const HttpReply busy = get("/v1/jobs/" + b + "/result?format=obj&level=5");
-  EXPECT_EQ(busy.status, 503) << busy.body;
-  EXPECT_EQ(busy.headers.count("retry-after"), 1u);
-  EXPECT_EQ(busy.json_body().at("type").get<std::string>().find("render-queue-full") != std::string::npos, true);
-  EXPECT_EQ(get("/v1/info").status, 200);
+  const HttpReply busy = get("/v1/jobs/" + b + "/result?format=glb&level=4");
+  const int info = get("/v1/info").status;
   slow.join();
+  EXPECT_EQ(busy.status, 503);
+  EXPECT_EQ(busy.headers.count("retry-after"), 1u);
+  EXPECT_NE(busy.body.find("render-queue-full"), std::string::npos);
+  EXPECT_EQ(info, 200);
   EXPECT_EQ(first, 200);
-  EXPECT_EQ(get("/v1/jobs/" + a + "/result?format=obj&level=6").status, 200);  // now kept: no render needed
+  EXPECT_EQ(get("/v1/jobs/" + a + "/result?format=obj&level=5").status, 200);  // now kept: no render needed
 }
 
 TEST_F(HardeningTest, SlowReaderGetsTheWholeDownloadPastTheIdleTimeout) {
@@ -153,9 +154,9 @@ TEST_F(HardeningTest, SlowReaderGetsTheWholeDownloadPastTheIdleTimeout) {
   socket.set_option(asio::socket_base::receive_buffer_size(32 * 1024));  // the kernel must not absorb the body
   socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
   set_timeout(socket, 30);
-  const std::string target = "/v1/jobs/" + id + "/result?format=obj&level=5";
+  const std::string target = "/v1/jobs/" + id + "/result?format=glb&level=4";  // 2.6 MB
   asio::write(socket, asio::buffer("GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
-  // ~2 MB/s: 64 KiB every 32 ms.
+  // Under 1 MB/s: at most 64 KiB (in practice the 32 KiB receive buffer) every 32 ms.
   std::string raw;
   char buf[65536];
   const auto t0 = std::chrono::steady_clock::now();
@@ -163,7 +164,10 @@ TEST_F(HardeningTest, SlowReaderGetsTheWholeDownloadPastTheIdleTimeout) {
     beast::error_code ec;
     const std::size_t n = socket.read_some(asio::buffer(buf), ec);
     raw.append(buf, n);
-    if (ec) break;
+    if (ec) {
+      std::printf("read ended: %s after %zu bytes\n", ec.message().c_str(), raw.size());
+      break;
+    }
     std::this_thread::sleep_for(32ms);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
