@@ -60,11 +60,11 @@ std::shared_ptr<const std::string> JobResult::render(OutputFormat format, Surfac
 
 std::size_t JobResult::estimated_bytes(OutputFormat format, SurfaceKind surface, int level) const {
   // Per level-`level` face of a quad patch (a triangle patch has fewer): about one output
-  // vertex (position, normal, curvature) and one face. Measured on the catenoid at levels 2
-  // and 4 (tests/server/render_budget_test.cpp): glb 27-28, gltf (base64) 36-37, obj 122-128
-  // bytes; the factors here are those rounded up, so the estimate is an upper bound within ~25 %.
-  std::size_t per_face = 32;
-  if (format == OutputFormat::Gltf) per_face = 44;
+  // vertex (position, normal, curvature) and one face. Measured on the catenoid (384 faces):
+  // glb 27-28 bytes at levels 2 and 4, 35 at level 6; gltf (base64) 36-37 and 46; obj 122-128
+  // and 134. The factors here are above all of those, so the estimate is an upper bound.
+  std::size_t per_face = 40;
+  if (format == OutputFormat::Gltf) per_face = 54;
   else if (format == OutputFormat::Obj) per_face = 150;
   const std::size_t faces = static_cast<std::size_t>(topology_.num_faces()) *
                             (surface == SurfaceKind::Control ? 1 : std::size_t{1} << (2 * std::max(level, 0)));

@@ -149,7 +149,11 @@ void HttpServer::Impl::stop() {
   // Event streams end by themselves once their job's `done` is written; give them a moment.
   const auto flush_deadline = Clock::now() + std::chrono::seconds(2);
   while (Clock::now() < flush_deadline && context.live_streams > 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  // Answers being written (a result download that started in the grace) may finish; nothing
+  // new is accepted meanwhile, and a connection closes after its current response.
   listener.close();
+  const auto drain_deadline = Clock::now() + std::chrono::seconds(5);
+  while (Clock::now() < drain_deadline && context.in_flight > 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   close_sessions();
   render_pool.stop();
   std::this_thread::sleep_for(std::chrono::milliseconds(20));

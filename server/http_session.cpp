@@ -43,7 +43,20 @@ HttpSession::HttpSession(tcp::socket&& socket, ServerContext& context)
   client_ = ec ? std::string("?") : remote.address().to_string();
 }
 
-HttpSession::~HttpSession() { --context_.connections; }
+HttpSession::~HttpSession() {
+  end_request();
+  --context_.connections;
+}
+
+void HttpSession::begin_request() {
+  if (!in_flight_) ++context_.in_flight;
+  in_flight_ = true;
+}
+
+void HttpSession::end_request() {
+  if (in_flight_) --context_.in_flight;
+  in_flight_ = false;
+}
 
 void HttpSession::run() {
   asio::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->do_read(); });
@@ -68,6 +81,7 @@ void HttpSession::do_read() {
 void HttpSession::on_header(beast::error_code ec, std::size_t) {
   if (ec) return on_read_error(ec);
   start_ = Clock::now();
+  begin_request();
   const auto& req = parser_->get();
   method_ = std::string(req.method_string());
   target_ = std::string(req.target());
@@ -252,6 +266,7 @@ void HttpSession::send(Response r) {
 void HttpSession::write_body(Body body, std::size_t offset, std::size_t sent, bool keep, unsigned status) {
   if (offset >= body->size()) {
     log_access(status, sent);
+    end_request();
     if (!keep) return do_close();
     return do_read();
   }
@@ -297,6 +312,7 @@ void HttpSession::start_stream(Response r) {
   stream_.expires_after(context_.config.idle_timeout);
   streaming_ = true;
   ++context_.live_streams;
+  end_request();  // counted as a stream from here on
   http::async_write_header(stream_, *serializer, [self = shared_from_this(), res, serializer](beast::error_code ec, std::size_t) {
     if (ec) return self->do_close();
     self->stream_.expires_never();
@@ -390,6 +406,7 @@ void HttpSession::do_close() {
   if (closed_) return;
   if (drain_on_close_) return drain_and_close();
   closed_ = true;
+  end_request();
   keepalive_timer_.cancel();
   if (streaming_) {
     if (token_) context_.registry.unsubscribe(job_id_, token_);

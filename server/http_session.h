@@ -47,6 +47,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void send(Response r);
   void write_body(Body body, std::size_t offset, std::size_t sent, bool keep, unsigned status);
   void log_access(unsigned status, std::size_t bytes);
+  /// The in-flight count that shutdown waits for (one per request, from header to last byte).
+  void begin_request();
+  void end_request();
 
   // Server-Sent Events (chunked on HTTP/1.1; raw text closed by the end of the connection on 1.0)
   void start_stream(Response r);
@@ -67,7 +70,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   std::string request_id_, method_, target_;
   unsigned version_ = 11;
-  bool keep_alive_ = true, closed_ = false, drain_on_close_ = false, send_buffer_capped_ = false;
+  bool keep_alive_ = true, closed_ = false, drain_on_close_ = false, send_buffer_capped_ = false, in_flight_ = false;
   Clock::time_point start_{};
   // SSE state (touched on the strand only)
   bool streaming_ = false, chunked_ = true, writing_ = false, ending_ = false;

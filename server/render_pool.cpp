@@ -2,6 +2,10 @@
 
 #include <algorithm>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "server/logging.h"
 
 namespace subflow {
@@ -61,6 +65,12 @@ void RenderPool::run() {
       log_event(LogLevel::Error, "render task threw");
     }
     task = nullptr;  // its captures (the session, the rendering) go before the next task
+#if defined(__GLIBC__)
+    // A render's scratch (millions of small face vectors, stream buffers) is freed here but
+    // glibc keeps such memory in this thread's arena: measured, three level-6 renders left
+    // 900 MB resident with 256 MB kept. Returning it costs a few ms per render.
+    malloc_trim(0);
+#endif
     std::lock_guard lock(mutex_);
     --busy_;
   }

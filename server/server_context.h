@@ -29,6 +29,7 @@ struct ServerContext {
   std::atomic<bool> stopping{false};          // SIGTERM: one request per connection, then close
   std::atomic<std::size_t> connections{0};    // live sessions (the --max-connections count)
   std::atomic<std::size_t> live_streams{0};   // event streams not yet ended
+  std::atomic<std::size_t> in_flight{0};      // requests read but not yet fully answered
   std::atomic<std::uint64_t> next_request{1}; // generated request ids
 };
 

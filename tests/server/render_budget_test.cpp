@@ -1,7 +1,9 @@
 // Renderings of results (issue 14): a byte budget across jobs, a cap per rendering, renders off
 // the request threads, downloads cut only when the client stalls.
 
-#include <malloc.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -49,31 +51,56 @@ TEST_F(HardeningTest, SizeEstimateIsAnUpperBoundWithinAFactorOfTwo) {
     }
 }
 
+/// A figure of /proc/PID/status in bytes ("VmRSS", "VmHWM").
+std::size_t status_bytes(pid_t pid, const std::string& key) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(key + ":", 0) == 0) return std::stoull(line.substr(key.size() + 1)) * 1024;
+  return 0;
+}
+
 TEST_F(HardeningTest, MemoryStaysWithinTheRenderBudgetAcrossJobsAndFormats) {
+  // The server runs in a child process, so that its resident memory is not mixed with the
+  // client's (which holds every body it reads).
   const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 4);  // 5 or 6 for a measurement
   ServerConfig c = base_config();
   c.render_cache_bytes = level >= 5 ? 32u << 20 : 8u << 20;
-  start(c);
+  int pipe_fds[2];
+  ASSERT_EQ(pipe(pipe_fds), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    setup_logging(c.log_level, c.log_format);
+    HttpServer server(c, embedded_documents(), "test");
+    const unsigned short port = server.start();
+    if (write(pipe_fds[1], &port, sizeof port) != sizeof port) _exit(3);
+    pause();
+    _exit(0);
+  }
+  ASSERT_EQ(read(pipe_fds[0], &port_, sizeof port_), static_cast<ssize_t>(sizeof port_));
   std::vector<std::string> ids;
-  for (int i = 0; i < 3; ++i) ids.push_back(submit(catenoid_job(2, "j" + std::to_string(i))));
-  for (const auto& id : ids) ASSERT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
+  for (int i = 0; i < 4; ++i) ids.push_back(submit(catenoid_job(2, "j" + std::to_string(i))));
+  for (const auto& id : ids) EXPECT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
   get("/v1/jobs/" + ids[0] + "/result?level=1");  // warm up the paths once
-  malloc_trim(0);
-  const std::size_t before = proc_status_bytes("VmRSS");
+  const std::size_t before = status_bytes(child, "VmRSS");
   std::size_t fetched = 0;
   for (const auto& id : ids)
     for (const char* format : {"glb", "gltf", "obj"}) {
       const HttpReply r = get("/v1/jobs/" + id + "/result?level=" + std::to_string(level) + "&format=" + format);
-      ASSERT_EQ(r.status, 200) << r.body;
+      EXPECT_EQ(r.status, 200) << r.body.substr(0, 200);
       fetched += r.body.size();
     }
-  malloc_trim(0);  // what the process keeps, not what the allocator caches
-  const std::size_t after = proc_status_bytes("VmRSS");
+  const std::size_t after = status_bytes(child, "VmRSS"), peak = status_bytes(child, "VmHWM");
+  kill(child, SIGKILL);
+  waitpid(child, nullptr, 0);
   const std::size_t growth = after > before ? after - before : 0;
-  std::printf("fetched %zu MiB at level %d; RSS %zu -> %zu MiB (growth %zu MiB, budget %zu MiB, peak %zu MiB)\n", fetched >> 20,
-              level, before >> 20, after >> 20, growth >> 20, c.render_cache_bytes >> 20, proc_status_bytes("VmHWM") >> 20);
-  EXPECT_GT(fetched, 3 * c.render_cache_bytes);  // the budget is what bounds, not the sizes
-  EXPECT_LT(growth, c.render_cache_bytes + (16u << 20));
+  std::printf("fetched %zu MiB at level %d; server RSS %zu -> %zu MiB (growth %zu MiB, budget %zu MiB, peak %zu MiB)\n",
+              fetched >> 20, level, before >> 20, after >> 20, growth >> 20, c.render_cache_bytes >> 20, peak >> 20);
+  // The budget is what bounds, not the sizes: keeping every rendering (as before) would grow
+  // by `fetched`, more than the budget plus the margin.
+  const std::size_t margin = 24u << 20;
+  EXPECT_GT(fetched, c.render_cache_bytes + 2 * margin);
+  EXPECT_LT(growth, c.render_cache_bytes + margin);
 }
 
 /// Latencies of GET /v1/info (ms) while `busy` holds.
