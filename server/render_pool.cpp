@@ -66,7 +66,7 @@ void RenderPool::run() {
     }
     task = nullptr;  // its captures (the session, the rendering) go before the next task
 #if defined(__GLIBC__)
-    // A render's scratch (millions of small face vectors, stream buffers) is freed here but
+    // A render's scratch (tessellation arrays, stream buffers) is freed here but
     // glibc keeps such memory in this thread's arena: measured, three level-6 renders left
     // 900 MB resident with 256 MB kept. Returning it costs a few ms per render.
     malloc_trim(0);
