@@ -42,7 +42,7 @@ TEST_F(FramingTest, HostIsRequiredOnHttp11AndMustNotRepeat) {
 
 TEST_F(FramingTest, RequestIdIsEchoedOnlyWhenSafeToLog) {
   EXPECT_EQ(request(http::verb::get, "/v1/info", "", {{"X-Request-Id", "abc-1.2:3_x"}}).headers.at("x-request-id"), "abc-1.2:3_x");
-  for (const std::string bad : {std::string("a b"), std::string("x\" level=error msg=\"forged"), std::string(65, 'a'),
+  for (const std::string& bad : {std::string("a b"), std::string("x\" level=error msg=\"forged"), std::string(65, 'a'),
                                 std::string("caf\xc3\xa9"), std::string("a\tb")}) {
     const std::string reply = raw_exchange(port_, "GET /v1/info HTTP/1.1\r\nHost: x\r\nConnection: close\r\nX-Request-Id: " + bad + "\r\n\r\n");
     EXPECT_EQ(status_of(reply), 200) << bad;
