@@ -10,6 +10,7 @@
 #include <boost/beast/core/tcp_stream.hpp>
 #include <boost/asio/write.hpp>
 
+#include "api/problem.h"
 #include "server/logging.h"
 
 namespace subflow {
@@ -26,8 +27,7 @@ constexpr std::chrono::milliseconds kFirstBackoff{50}, kMaxBackoff{1000};
 const std::string& over_capacity_response() {
   static const std::string text = [] {
     const std::string body =
-        R"({"type":"https://subflow.dev/problems/over-capacity","title":"Over capacity","status":503,)"
-        R"("detail":"the server has too many open connections; retry later"})";
+        make_problem(503, "over-capacity", "Over capacity", "the server has too many open connections; retry later").to_json().dump();
     return "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/problem+json\r\nRetry-After: 1\r\n"
            "Connection: close\r\nContent-Length: " +
            std::to_string(body.size()) + "\r\n\r\n" + body;
