@@ -212,3 +212,31 @@ TEST_F(HardeningTest, SlowReaderGetsTheWholeDownloadPastTheIdleTimeout) {
 
 }  // namespace
 }  // namespace subflow
+
+namespace subflow {
+namespace {
+
+using namespace testing_support;
+
+TEST_F(HardeningTest, DeferredRenderAnswersHeadAndKeepsCorsHeaders) {
+  ServerConfig c = base_config();
+  c.cors_origins = {"https://app.example"};
+  start(c);
+  const std::string id = submit(catenoid_job(2));
+  ASSERT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
+  const std::string target = "/v1/jobs/" + id + "/result?format=gltf&level=2";
+  // HEAD first: the rendering is made on the render pool only to learn its length.
+  const HttpReply head = request(http::verb::head, target, "", {{"Origin", "https://app.example"}});
+  EXPECT_EQ(head.status, 200);
+  EXPECT_TRUE(head.body.empty());
+  const HttpReply got = request(http::verb::get, target, "", {{"Origin", "https://app.example"}});
+  EXPECT_EQ(got.status, 200);
+  EXPECT_EQ(head.headers.at("content-length"), std::to_string(got.body.size()));
+  EXPECT_EQ(got.headers.at("access-control-allow-origin"), "https://app.example");
+  EXPECT_EQ(head.headers.at("access-control-allow-origin"), "https://app.example");
+  EXPECT_EQ(got.headers.at("content-type"), head.headers.at("content-type"));
+  EXPECT_NE(got.headers.at("content-disposition").find(id + ".gltf"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace subflow
