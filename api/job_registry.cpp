@@ -94,7 +94,6 @@ struct JobRegistry::Record {
   std::shared_ptr<std::atomic<bool>> cancel = std::make_shared<std::atomic<bool>>(false);
   std::shared_ptr<JobResult> result;
   std::size_t result_bytes = 0;    // of `result`'s surface (RunOutcome::result_bytes)
-  std::size_t rendered_bytes = 0;  // of its renderings, as last counted (sweep)
   bool result_gone = false;  // deleted or expired
   std::size_t bytes = 0, spill_bytes = 0;  // counted in the finished totals (once final)
   std::map<std::uint64_t, std::function<void()>> listeners;
@@ -108,7 +107,7 @@ struct JobRegistry::Record {
     if (error) n += heap_bytes(error->type) + heap_bytes(error->title) + heap_bytes(error->detail) + (error->pointer ? heap_bytes(*error->pointer) : 0);
     if (cache) n += heap_bytes(cache->key);
     n += sizeof(MetricsLog) + metrics->memory_bytes();
-    return n + (result ? result_bytes + rendered_bytes : 0);
+    return n + (result ? result_bytes : 0);
   }
 };
 
@@ -159,8 +158,7 @@ void JobRegistry::recount_locked(Record& r, std::ptrdiff_t delta) {
 
 void JobRegistry::drop_result_locked(Record& r) {
   if (!r.result) return;
-  recount_locked(r, -static_cast<std::ptrdiff_t>(r.result_bytes + r.rendered_bytes));
-  r.rendered_bytes = 0;
+  recount_locked(r, -static_cast<std::ptrdiff_t>(r.result_bytes));
 }
 
 void JobRegistry::evict_locked(const Record* keep, std::vector<std::shared_ptr<Record>>& forgotten) {
@@ -523,25 +521,9 @@ void JobRegistry::cancel_running() {
 std::size_t JobRegistry::sweep(Clock::time_point now) {
   std::vector<std::shared_ptr<JobResult>> dropped;  // released after the lock
   std::vector<std::shared_ptr<Record>> forgotten;
-  // Renderings made since the last sweep count too. JobResult::rendered_bytes() waits for a
-  // rendering in progress, so it is asked without the registry's lock.
-  std::vector<std::pair<std::string, std::shared_ptr<JobResult>>> results;
-  {
-    std::lock_guard lock(mutex_);
-    for (const auto& [id, r] : jobs_)
-      if (is_final(r->state) && r->result) results.emplace_back(id, r->result);
-  }
-  std::vector<std::size_t> rendered;
-  rendered.reserve(results.size());
-  for (const auto& [id, result] : results) rendered.push_back(result->rendered_bytes());
+  // Renderings are not counted here: they live in the server's RenderCache, under its own
+  // byte budget, and a JobResult only remembers those still held (api/job_result.h).
   std::lock_guard lock(mutex_);
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    const auto it = jobs_.find(results[i].first);
-    if (it == jobs_.end() || it->second->result != results[i].second) continue;
-    Record& r = *it->second;
-    recount_locked(r, static_cast<std::ptrdiff_t>(rendered[i]) - static_cast<std::ptrdiff_t>(r.rendered_bytes));
-    r.rendered_bytes = rendered[i];
-  }
   const Record* newest = nullptr;  // the last to finish stays, as in finish()
   for (const auto& [id, r] : jobs_) {
     if (!is_final(r->state)) continue;

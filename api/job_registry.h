@@ -16,8 +16,8 @@
 // the state/done texts, and a `metrics` event's text is made from its row when read. When a job
 // finishes, a history that has spilled goes wholly to its file. Finished records are forgotten,
 // oldest first, beyond finished_jobs_bytes (their memory) or finished_jobs_spill_bytes (their
-// spill files); the byte counts are running totals, updated as records finish, lose their
-// result or (at sweep) gain renderings.
+// spill files); the byte counts are running totals, updated as records finish or lose their
+// result. Renderings are not counted: the server's RenderCache bounds them by its own budget.
 
 #include <array>
 #include <atomic>
@@ -91,7 +91,7 @@ struct RegistryLimits {
   std::size_t queue_capacity = 16;                    // queued jobs beyond the running ones
   std::chrono::seconds result_ttl{3600};              // results dropped this long after finishing
   /// Memory of the finished records kept (status, event texts, metrics rows in memory, result
-  /// surface and its renderings); the oldest finished records are forgotten beyond it.
+  /// surface); the oldest finished records are forgotten beyond it.
   std::size_t finished_jobs_bytes = std::size_t{512} << 20;
   /// Bytes of the finished records' metrics spill files; the oldest are forgotten beyond it.
   std::size_t finished_jobs_spill_bytes = std::size_t{1} << 30;
@@ -208,7 +208,7 @@ class JobRegistry {
   bool closed() const;
   /// Sets the cancel flag of every running job.
   void cancel_running();
-  /// Drops results older than the TTL (410 afterwards), counts the renderings made since, and
+  /// Drops results older than the TTL (410 afterwards) and
   /// forgets the oldest finished jobs (by submission) beyond the byte budgets, never the one
   /// that finished last (finish() does the same as each job ends). Returns the number of results dropped.
   std::size_t sweep(Clock::time_point now = Clock::now());
@@ -226,7 +226,7 @@ class JobRegistry {
   std::string new_id_locked();
   /// Adds a record that became final to the finished totals.
   void count_finished_locked(Record& r);
-  /// Changes a finished record's counted bytes by `delta` (its result dropped, renderings made).
+  /// Changes a finished record's counted bytes by `delta` (its result dropped).
   void recount_locked(Record& r, std::ptrdiff_t delta);
   /// Uncounts the result's bytes before it is dropped.
   void drop_result_locked(Record& r);

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,8 @@
 #include "engine/flow/basis_cache.h"
 
 namespace subflow {
+
+class RenderCache;
 
 struct ServiceSettings {
   std::string version = "0.0.0";
@@ -26,9 +29,6 @@ struct ServiceSettings {
   /// a job belongs to the key that submitted it: another key's job answers 404 on every
   /// /v1/jobs/{id} route and is not listed. Without keys every caller sees every job.
   std::vector<std::string> api_keys;
-  /// One more key (the former single-key setting, which server_config still fills): counted as
-  /// the last of api_keys when non-empty.
-  std::string api_key;
   /// Largest flow.max_steps a job may ask for (422 at /flow/max_steps beyond): with the metrics
   /// spill this bounds a job's history (112 bytes a row on disk) whatever its tolerance.
   int max_steps = 100'000;
@@ -46,6 +46,17 @@ struct ServiceSettings {
   /// The built web front-end (web/dist) served at "/" and every non-API path (api/static_site.h);
   /// empty or without index.html: "/" is a small built-in page saying how to build it.
   std::string web_root;
+  /// Renderings of results kept across jobs within a byte budget (api/render_cache.h); null:
+  /// none kept beyond the downloads that hold them.
+  std::shared_ptr<RenderCache> render_cache;
+  /// A rendering whose estimated size exceeds this is refused (422 at the `level` parameter).
+  std::size_t max_render_bytes = std::size_t{256} << 20;
+  /// true: a rendering the cache does not hold is returned as Response::deferred, for the
+  /// server to run off its request threads; false: rendered inside handle().
+  bool defer_renders = false;
+  /// Bounds the server enforces itself (connections, rate, render threads, timeouts), shown
+  /// by /v1/info beside those of the routes; an object, or null.
+  nlohmann::json server_limits;
 };
 
 class ApiService {
@@ -78,7 +89,7 @@ class ApiService {
   JobRegistry& registry_;
   BasisCache& cache_;
   const ServiceSettings settings_;
-  const std::vector<std::string> keys_;  // api_keys and api_key
+  const std::vector<std::string> keys_;  // the non-empty api_keys
 };
 
 }  // namespace subflow

@@ -23,19 +23,60 @@ constexpr std::string_view kUsage =
     "  --shutdown-grace D    on SIGINT/SIGTERM running jobs may finish this long, then are cancelled (10s)\n"
     "  --log-level L         trace|debug|info|warn|error|off (info)\n"
     "  --log-format F        text|json (text)\n"
-    "  --api-key KEY         require Authorization: Bearer KEY on /v1 (health endpoints stay open)\n"
+    "  --api-key KEYS        require Authorization: Bearer KEY on /v1 (health endpoints stay open);\n"
+    "                        several comma-separated keys: each sees only the jobs it made\n"
     "  --cors-origins LIST   comma-separated allowed origins for browsers, or *\n"
     "  --io-threads N        threads serving sockets (1)\n"
     "  --idle-timeout D      keep-alive / read / write timeout (30s)\n"
     "  --sse-keepalive D     comment line on quiet event streams (15s)\n"
     "  --web-root DIR        the built web front-end served at / (web/dist of the source tree);\n"
-    "                        without it / is a small page saying how to build the front-end\n";
+    "                        without it / is a small page saying how to build the front-end\n"
+    "limits (what one client or job may make the service hold; GET /v1/info lists them):\n"
+    "  --max-connections N   open connections (256); more are answered 503 and closed\n"
+    "  --rate-limit R        requests per second per client address (50; 0 = off); beyond: 429\n"
+    "  --rate-limit-burst N  requests a client may send at once (100)\n"
+    "  --render-threads N    threads rendering results off the request threads (1)\n"
+    "  --render-queue-capacity N  renders waiting for them (8); more get 503 + Retry-After\n"
+    "  --render-cache-bytes B     renderings kept across all jobs, least recently used first out (256M)\n"
+    "  --max-render-bytes B  one rendering's estimated size (256M); larger get 422 at ?level\n"
+    "  --max-steps N         largest flow.max_steps (100000); larger get 422\n"
+    "  --max-json-depth N    nesting of a job document (32)\n"
+    "  --max-vertices N      control vertices of a job's mesh (200000)\n"
+    "  --max-faces N         control faces of a job's mesh (200000)\n"
+    "  --max-job-memory B    a job's estimated peak memory (4G); larger get 422 at submit\n"
+    "  --finished-jobs-bytes B  memory of finished jobs kept, oldest forgotten first (512M)\n"
+    "  --finished-jobs-spill-bytes B  their metrics files (1G)\n"
+    "  --job-metrics-memory B  a job's metrics rows kept in memory; older rows go to a file (4M)\n"
+    "  --spill-dir DIR       where those files go (a private folder under $TMPDIR)\n";
 
 template <class T>
 std::optional<T> parse_int(std::string_view s) {
   T v{};
   const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (s.empty() || ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
+  return v;
+}
+
+/// "a, b ,c" → {"a", "b", "c"} (blanks around items and empty items dropped).
+std::vector<std::string> comma_list(std::string_view rest) {
+  std::vector<std::string> out;
+  while (!rest.empty()) {
+    const auto comma = rest.find(',');
+    std::string_view item = rest.substr(0, comma);
+    while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
+    while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
+    if (!item.empty()) out.emplace_back(item);
+    if (comma == std::string_view::npos) break;
+    rest = rest.substr(comma + 1);
+  }
+  return out;
+}
+
+/// A non-negative finite number of requests ("50", "2.5").
+std::optional<double> parse_rate(std::string_view s) {
+  double v = 0;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || ec != std::errc() || p != s.data() + s.size() || !(v >= 0) || v > 1e9) return std::nullopt;
   return v;
 }
 
@@ -124,20 +165,34 @@ ServerConfig parse_server_config(std::span<const std::string_view> args,
     } else if (name == "log-format") {
       if (v != "text" && v != "json") bad(what, v, "text or json");
       c.log_format = v;
-    } else if (name == "api-key") c.api_key = v;
+    } else if (name == "api-key") c.api_keys = comma_list(v);
     else if (name == "web-root") c.web_root = v;
-    else if (name == "cors-origins") {
-      c.cors_origins.clear();
-      std::string_view rest = v;
-      while (!rest.empty()) {
-        const auto comma = rest.find(',');
-        std::string_view item = rest.substr(0, comma);
-        while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
-        while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
-        if (!item.empty()) c.cors_origins.emplace_back(item);
-        if (comma == std::string_view::npos) break;
-        rest = rest.substr(comma + 1);
-      }
+    else if (name == "cors-origins") c.cors_origins = comma_list(v);
+    else if (name == "spill-dir") c.spill_dir = v;
+    else if (name == "render-threads") c.render_threads = count(what, v, 1);
+    else if (name == "render-queue-capacity") c.render_queue_capacity = count(what, v, 1);
+    else if (name == "max-connections") c.max_connections = count(what, v, 1);
+    else if (name == "max-json-depth") c.max_json_depth = count(what, v, 1);
+    else if (name == "max-vertices") c.max_vertices = count(what, v, 1);
+    else if (name == "max-faces") c.max_faces = count(what, v, 1);
+    else if (name == "max-steps") {
+      const auto n = parse_int<int>(v);
+      if (!n || *n < 0) bad(what, v, "a whole number");
+      c.max_steps = *n;
+    } else if (name == "rate-limit" || name == "rate-limit-burst") {
+      const auto r = parse_rate(v);
+      if (!r) bad(what, v, "a number of requests, like 50 or 2.5");
+      (name == "rate-limit" ? c.rate_limit : c.rate_limit_burst) = *r;
+    } else if (std::size_t* b = name == "render-cache-bytes"          ? &c.render_cache_bytes
+                                : name == "max-render-bytes"          ? &c.max_render_bytes
+                                : name == "max-job-memory"            ? &c.max_job_bytes
+                                : name == "finished-jobs-bytes"       ? &c.finished_jobs_bytes
+                                : name == "finished-jobs-spill-bytes" ? &c.finished_jobs_spill_bytes
+                                : name == "job-metrics-memory"        ? &c.job_metrics_memory_bytes
+                                                                      : nullptr) {
+      const auto n = parse_bytes(v);
+      if (!n || *n == 0) bad(what, v, "a byte count like 1048576, 512k, 64M or 2G");
+      *b = *n;
     } else {
       return false;
     }
@@ -146,7 +201,11 @@ ServerConfig parse_server_config(std::span<const std::string_view> args,
   static constexpr std::string_view kNames[] = {"host", "port", "workers", "job-threads", "queue-capacity", "cache-bytes", "max-body-bytes",
                                                 "job-time-limit", "result-ttl", "shutdown-grace", "log-level", "log-format",
                                                 "api-key", "cors-origins", "io-threads", "idle-timeout", "sse-keepalive",
-                                                "web-root"};
+                                                "web-root", "max-connections", "rate-limit", "rate-limit-burst",
+                                                "render-threads", "render-queue-capacity", "render-cache-bytes",
+                                                "max-render-bytes", "max-steps", "max-json-depth", "max-vertices",
+                                                "max-faces", "max-job-memory", "finished-jobs-bytes",
+                                                "finished-jobs-spill-bytes", "job-metrics-memory", "spill-dir"};
   for (std::string_view name : kNames) {
     std::string env = "SUBFLOW_";
     for (char ch : name) env += ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));

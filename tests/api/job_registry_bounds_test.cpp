@@ -113,14 +113,6 @@ TEST(JobRegistry, FinishedJobsAreForgottenOldestFirstBeyondTheByteBudget) {
   EXPECT_EQ(registry.snapshot().forgotten, 2u);
   EXPECT_LE(registry.snapshot().finished_bytes, limits.finished_jobs_bytes);
   EXPECT_EQ(registry.list(10, std::nullopt).size(), 3u);
-
-  // Renderings count once the sweep has seen them: a big one makes room by forgetting the oldest.
-  const auto result = registry.result(ids[2]).result;
-  result->render(OutputFormat::Gltf, SurfaceKind::Limit, 6);
-  ASSERT_GT(result->rendered_bytes(), one);
-  registry.sweep();
-  EXPECT_FALSE(registry.status(ids[2]));
-  EXPECT_TRUE(registry.status(ids[4]));
 }
 
 TEST(JobRegistry, TheNewestFinishedJobIsKeptEvenAboveTheBudget) {

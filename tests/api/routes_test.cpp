@@ -294,15 +294,14 @@ TEST(Routes, AJobBelongsToTheKeyThatMadeIt) {
   EXPECT_EQ(s.call("GET", base + "/result", "", alice).status, 410);
 }
 
-TEST(Routes, WithoutKeysEveryCallerSeesEveryJobAndTheSingleKeyStillWorks) {
+TEST(Routes, WithoutKeysEveryCallerSeesEveryJobAndKeysAreMatchedWhole) {
   Service open;
   const std::string id = open.post();
   EXPECT_EQ(open.call("GET", "/v1/jobs/" + id, "", bearer("anything")).status, 200);
   EXPECT_EQ(body_of(open.call("GET", "/v1/jobs")).at("jobs").size(), 1u);
-  ServiceSettings legacy;
-  legacy.api_key = "one";  // what server_config still sets: one more key
-  legacy.api_keys = {"two"};
-  Service s(legacy);
+  ServiceSettings keyed;
+  keyed.api_keys = {"one", "two"};
+  Service s(keyed);
   const std::string a = s.post(kQuad, bearer("one"));
   EXPECT_EQ(s.call("GET", "/v1/jobs/" + a, "", bearer("one")).status, 200);
   EXPECT_EQ(s.call("GET", "/v1/jobs/" + a, "", bearer("two")).status, 404);

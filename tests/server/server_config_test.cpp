@@ -22,7 +22,7 @@ TEST(ServerConfig, DefaultsOfApiMd) {
   EXPECT_EQ(c.workers, 2u);
   EXPECT_EQ(c.job_threads, 1u);  // two workers on two cores: each job one thread
   EXPECT_EQ(c.log_format, "text");
-  EXPECT_TRUE(c.api_key.empty());
+  EXPECT_TRUE(c.api_keys.empty());
 }
 
 TEST(ServerConfig, FlagsOverrideEnvironment) {
@@ -37,9 +37,40 @@ TEST(ServerConfig, FlagsOverrideEnvironment) {
   EXPECT_EQ(c.cache_bytes, 64u << 20);
   EXPECT_EQ(c.job_time_limit, std::chrono::seconds(300));
   EXPECT_EQ(c.result_ttl, std::chrono::seconds(7200));
-  EXPECT_EQ(c.api_key, "k");
+  EXPECT_EQ(c.api_keys, std::vector<std::string>{"k"});
   EXPECT_EQ(c.log_format, "json");
   EXPECT_EQ(c.cors_origins, (std::vector<std::string>{"https://a.example", "https://b.example"}));
+}
+
+TEST(ServerConfig, EveryLimitHasAFlagAndAnEnvironmentVariable) {
+  const ServerConfig c =
+      parse({"--api-key", "a,b", "--max-connections", "10", "--rate-limit", "2.5", "--rate-limit-burst", "5", "--render-threads", "2",
+             "--render-queue-capacity", "3", "--render-cache-bytes", "64M", "--max-render-bytes", "32M", "--max-steps", "500",
+             "--max-json-depth", "8", "--max-vertices", "1000", "--max-faces", "2000", "--max-job-memory", "1G",
+             "--finished-jobs-bytes", "128M", "--finished-jobs-spill-bytes", "2G", "--job-metrics-memory", "1M"},
+            {{"SUBFLOW_SPILL_DIR", "/var/tmp/subflow"}, {"SUBFLOW_MAX_FACES", "7"}});
+  EXPECT_EQ(c.api_keys, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(c.max_connections, 10u);
+  EXPECT_EQ(c.rate_limit, 2.5);
+  EXPECT_EQ(c.rate_limit_burst, 5);
+  EXPECT_EQ(c.render_threads, 2u);
+  EXPECT_EQ(c.render_queue_capacity, 3u);
+  EXPECT_EQ(c.render_cache_bytes, 64u << 20);
+  EXPECT_EQ(c.max_render_bytes, 32u << 20);
+  EXPECT_EQ(c.max_steps, 500);
+  EXPECT_EQ(c.max_json_depth, 8u);
+  EXPECT_EQ(c.max_vertices, 1000u);
+  EXPECT_EQ(c.max_faces, 2000u);  // the flag wins
+  EXPECT_EQ(c.max_job_bytes, std::size_t{1} << 30);
+  EXPECT_EQ(c.finished_jobs_bytes, 128u << 20);
+  EXPECT_EQ(c.finished_jobs_spill_bytes, std::size_t{2} << 30);
+  EXPECT_EQ(c.job_metrics_memory_bytes, 1u << 20);
+  EXPECT_EQ(c.spill_dir, "/var/tmp/subflow");
+  EXPECT_THROW(parse({"--rate-limit", "-1"}), std::invalid_argument);
+  EXPECT_THROW(parse({"--max-connections", "0"}), std::invalid_argument);
+  EXPECT_THROW(parse({"--max-job-memory", "0"}), std::invalid_argument);
+  for (const char* flag : {"--max-connections", "--rate-limit", "--render-cache-bytes", "--max-job-memory", "--spill-dir"})
+    EXPECT_NE(serve_usage().find(flag), std::string_view::npos) << flag;
 }
 
 TEST(ServerConfig, BadValuesNameTheSetting) {
