@@ -24,12 +24,23 @@ info:
     - Result of a failed or cancelled job: 409 `no-result`; of a deleted or expired one: 410.
     - The queue is bounded: when full, 503 `queue-full` with Retry-After; while shutting down,
       503 `shutting-down`.
-    - Problem types (https://subflow.dev/problems/SLUG): malformed-json 400, invalid-job 400,
-      invalid-query 400 (member `parameter`), bad-request 400, unauthorized 401, not-found 404,
-      method-not-allowed 405, result-not-ready 409, no-result 409, result-expired 410,
-      payload-too-large 413, unsupported-media-type 415, unusable-geometry 422,
-      unsupported-option 422, flow-failed 422 (in a job's error), internal-error 500,
-      queue-full 503, shutting-down 503.
+    - Problem types (https://subflow.dev/problems/SLUG): malformed-json 400, invalid-job 400
+      (every violation in `errors` when there are several), invalid-query 400 (member
+      `parameter`; also for a parameter the route does not take, with a "did you mean"),
+      bad-request 400 (unreadable HTTP, bad framing: Transfer-Encoding with Content-Length, a
+      missing or repeated Host), unauthorized 401, not-found 404, method-not-allowed 405,
+      result-not-ready 409, no-result 409, result-expired 410, payload-too-large 413,
+      unsupported-media-type 415, unusable-geometry 422, unsupported-option 422,
+      limit-exceeded 422 (the job is larger than the server's limits: mesh size, max_steps,
+      estimated memory; `pointer` names the member), render-too-large 422 (member `parameter`:
+      level), flow-failed 422 (in a job's error), rate-limited 429 (Retry-After),
+      internal-error 500, not-implemented 501 (a Transfer-Encoding other than chunked),
+      queue-full 503, render-queue-full 503, over-capacity 503 (connection limit),
+      shutting-down 503.
+    - Limits: every bound a client can reach is a `subflow serve` flag and is listed by
+      GET /v1/info under `limits`.
+    - With API keys (several allowed), a job belongs to the key that made it: another key's
+      job answers 404 on every /v1/jobs/{id} route, and GET /v1/jobs lists the caller's own.
   license:
     name: Proprietary
     identifier: LicenseRef-Subflow
@@ -233,7 +244,19 @@ paths:
                   flows: { type: array, items: { enum: [none, mean_curvature, willmore] } }
                   formats: { type: array, items: { enum: [glb, gltf, obj] } }
                   auth_required: { type: boolean }
-                  limits: { type: object }
+                  limits:
+                    type: object
+                    description: >-
+                      Every bound the server enforces (README "Limits"; each a subflow serve
+                      flag): queue_capacity, max_body_bytes, job_time_limit_seconds,
+                      result_ttl_seconds, basis_cache_bytes, finished_jobs_bytes,
+                      finished_jobs_spill_bytes, job_metrics_memory_bytes, max_steps,
+                      max_json_depth, max_vertices, max_faces, max_curves, max_document_bytes,
+                      max_job_bytes, max_render_bytes, max_level, auth (none or api-keys), and the
+                      server's own max_connections, rate_limit_per_second, rate_limit_burst,
+                      render_threads, render_queue_capacity, render_cache_bytes,
+                      idle_timeout_seconds, shutdown_grace_seconds.
+                    additionalProperties: true
   /v1/schemas/{name}:
     get:
       operationId: schema

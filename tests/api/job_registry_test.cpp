@@ -274,9 +274,17 @@ TEST(JobRunner, TimeLimitAndWillmoreCheck) {
   slow.flow.stop = StopRule::Displacement;
   slow.flow.tolerance = 1e-300;
   const auto id = registry.submit(slow);
-  run_job(registry, *registry.take_next(), cache, {std::chrono::milliseconds(100)});
+  // Long enough for the basis table and a few steps in a loaded parallel test run.
+  run_job(registry, *registry.take_next(), cache, {std::chrono::milliseconds(1500)});
   EXPECT_EQ(registry.status(*id)->at("stop_reason"), "time_limit");
   EXPECT_EQ(registry.status(*id)->at("state"), "succeeded");
+  // A limit that passes before the first step ends leaves no evolved surface: a failure.
+  const auto early = registry.submit(slow);
+  BasisCache cold(256u << 20);
+  run_job(registry, *registry.take_next(), cold, {std::chrono::milliseconds(1)});
+  EXPECT_EQ(registry.status(*early)->at("state"), "failed");
+  EXPECT_EQ(registry.status(*early)->at("stop_reason"), "time_limit");
+  EXPECT_NE(registry.status(*early)->at("error").at("detail").get<std::string>().find("before its first step"), std::string::npos);
 
   Job willmore = small_job();
   willmore.flow.type = FlowType::Willmore;

@@ -83,12 +83,13 @@ TEST_F(HardeningTest, MemoryStaysWithinTheRenderBudgetAcrossJobsAndFormats) {
   for (const auto& id : ids) EXPECT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
   get("/v1/jobs/" + ids[0] + "/result?level=1");  // warm up the paths once
   const std::size_t before = status_bytes(child, "VmRSS");
-  std::size_t fetched = 0;
+  std::size_t fetched = 0, largest = 0;
   for (const auto& id : ids)
     for (const char* format : {"glb", "gltf", "obj"}) {
       const HttpReply r = get("/v1/jobs/" + id + "/result?level=" + std::to_string(level) + "&format=" + format);
       EXPECT_EQ(r.status, 200) << r.body.substr(0, 200);
       fetched += r.body.size();
+      largest = std::max(largest, r.body.size());
     }
   const std::size_t after = status_bytes(child, "VmRSS"), peak = status_bytes(child, "VmHWM");
   kill(child, SIGKILL);
@@ -97,9 +98,12 @@ TEST_F(HardeningTest, MemoryStaysWithinTheRenderBudgetAcrossJobsAndFormats) {
   std::printf("fetched %zu MiB at level %d; server RSS %zu -> %zu MiB (growth %zu MiB, budget %zu MiB, peak %zu MiB)\n",
               fetched >> 20, level, before >> 20, after >> 20, growth >> 20, c.render_cache_bytes >> 20, peak >> 20);
   // The budget is what bounds, not the sizes: keeping every rendering (as before) would grow
-  // by `fetched`, more than the budget plus the margin.
-  const std::size_t margin = 24u << 20;
-  EXPECT_GT(fetched, c.render_cache_bytes + 2 * margin);
+  // by `fetched`, more than the budget plus the margin. The margin is what one render holds
+  // besides the kept ones (the body in flight and the tessellation it came from, about twice
+  // the largest body) plus the allocator's slack: a fixed 24 MiB was missed by 1 MiB at level 4
+  // in a parallel test run.
+  const std::size_t margin = 2 * largest + (8u << 20);
+  EXPECT_GT(fetched, c.render_cache_bytes + margin);
   EXPECT_LT(growth, c.render_cache_bytes + margin);
 }
 

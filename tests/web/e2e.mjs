@@ -72,7 +72,7 @@ try {
     expect(points >= 10, `the plot received ${points} points`);
     await page.locator('#view-caption', { hasText: 'Limit surface' }).waitFor({ timeout: 10_000 });
     catenoidId = new URL(page.url()).searchParams.get('job');
-    expect(/^[0-9a-f]{16}$/.test(catenoidId ?? ''), `the page URL names the job: ${page.url()}`);
+    expect(/^[0-9a-f]{32}$/.test(catenoidId ?? ''), `the page URL names the job: ${page.url()}`);
     await expectNotBlank(page, 'catenoid');
     const [download] = await Promise.all([page.waitForEvent('download'), page.click('#download-glb')]);
     const file = join(args.out, 'catenoid.glb');
