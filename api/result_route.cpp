@@ -5,6 +5,7 @@
 #include <charconv>
 #include <new>
 
+#include "api/query_params.h"
 #include "api/render_cache.h"
 #include "api/routes.h"
 #include "engine/core/text.h"
@@ -16,15 +17,6 @@ namespace {
 using nlohmann::json;
 
 Response not_found(const std::string& what) { return problem_response(make_problem(404, "not-found", "Not found", what)); }
-
-Response invalid_query(const std::string& parameter, const std::string& detail) {
-  Problem p = make_problem(400, "invalid-query", "Invalid query parameter", detail);
-  Response r = problem_response(p);
-  json body = p.to_json();
-  body["parameter"] = escape_bytes(parameter);
-  r.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
-  return r;
-}
 
 Response text_response(std::string content_type, std::string body) {
   Response r;
@@ -56,6 +48,8 @@ Response render_too_large(int level, std::size_t estimate, std::size_t limit) {
 }  // namespace
 
 Response ApiService::result(const Request& request, const std::string& id) const {
+  // ?fromat=obj answered glb before: a parameter this route does not take is refused.
+  if (auto unknown = reject_unknown_params(request, {"format", "surface", "level"})) return std::move(*unknown);
   const ResultLookup found = registry_.result(id);
   using Kind = ResultLookup::Kind;
   switch (found.kind) {

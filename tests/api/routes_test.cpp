@@ -333,7 +333,11 @@ TEST(Routes, UnknownQueryParametersAreRefusedWithASuggestion) {
   expect_unknown(base + "/metrics?formats=csv", "formats", "format");
   expect_unknown(base + "/events?last_event=3", "last_event", "last_event_id");
   expect_unknown(base + "/events?x=1", "x", "");
-  EXPECT_EQ(s.call("GET", "/v1/jobs?limit=5&state=queued").status, 200);
+  s.run_one();  // the issue's own case: ?fromat=obj on the result returned glb
+  expect_unknown(base + "/result?fromat=obj", "fromat", "format");
+  expect_unknown(base + "/result?format=obj&levle=2", "levle", "level");
+  EXPECT_EQ(s.call("GET", base + "/result?format=obj&level=1&surface=limit").status, 200);
+  EXPECT_EQ(s.call("GET", "/v1/jobs?limit=5&state=succeeded").status, 200);
   EXPECT_EQ(s.call("GET", base + "/metrics?format=csv").status, 200);
   EXPECT_EQ(s.call("GET", base + "/metrics?format=xml").status, 400);
   EXPECT_TRUE(s.call("GET", base + "/events?last_event_id=1").stream);
