@@ -3,6 +3,7 @@
 // with a "did you mean" for a near miss): a typo such as ?fromat=obj must not silently return
 // the default format. Every route that takes parameters calls reject_unknown_params first.
 
+#include <charconv>
 #include <initializer_list>
 #include <optional>
 #include <string>
@@ -24,5 +25,14 @@ std::optional<Response> reject_unknown_params(const Request& request, std::initi
 /// substitutions and transpositions of adjacent characters; a name that is a prefix of the
 /// other, of 3 characters or more, counts as 1), or nullopt.
 std::optional<std::string_view> closest_name(std::string_view name, std::initializer_list<std::string_view> allowed);
+
+/// A query value as a whole number of type T ("12"; not "", "12x", "-1" for unsigned), or nullopt.
+template <class T>
+std::optional<T> parse_number(const std::string& s) {
+  T v{};
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size() || s.empty()) return std::nullopt;
+  return v;
+}
 
 }  // namespace subflow

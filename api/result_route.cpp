@@ -25,14 +25,6 @@ Response text_response(std::string content_type, std::string body) {
   return r;
 }
 
-template <class T>
-std::optional<T> parse_number(const std::string& s) {
-  T v{};
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || p != s.data() + s.size() || s.empty()) return std::nullopt;
-  return v;
-}
-
 /// 422 at the `level` parameter (problem+json with `parameter`, like invalid_query).
 Response render_too_large(int level, std::size_t estimate, std::size_t limit) {
   Problem p = make_problem(422, "render-too-large", "Rendering too large",

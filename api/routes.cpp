@@ -47,14 +47,6 @@ std::string media_type_of(const std::string& content_type) {
   return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
 }
 
-template <class T>
-std::optional<T> parse_number(const std::string& s) {
-  T v{};
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || p != s.data() + s.size() || s.empty()) return std::nullopt;
-  return v;
-}
-
 std::vector<std::string> all_keys(const ServiceSettings& s) {
   std::vector<std::string> keys;
   for (const std::string& k : s.api_keys)

@@ -73,6 +73,31 @@ inline HttpReply to_reply(const http::response<http::string_body>& res) {
   return r;
 }
 
+/// One HTTP/1.1 request to the server on `port` (a JSON body gets its Content-Type), the
+/// whole answer read back.
+inline HttpReply http_request(unsigned short port, http::verb verb, const std::string& target, const std::string& body = "",
+                              const std::map<std::string, std::string>& headers = {}, int timeout_seconds = 20) {
+  asio::io_context ioc;
+  tcp::socket socket(ioc);
+  socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+  set_timeout(socket, timeout_seconds);
+  http::request<http::string_body> req(verb, target, 11);
+  req.set(http::field::host, "127.0.0.1");
+  if (!body.empty()) req.set(http::field::content_type, "application/json");
+  for (const auto& [k, v] : headers) req.set(k, v);
+  req.body() = body;
+  req.prepare_payload();
+  http::write(socket, req);
+  beast::flat_buffer buffer;
+  http::response_parser<http::string_body> parser;
+  parser.body_limit(std::numeric_limits<std::uint64_t>::max());  // not none: Boost 1.74 compares none as the smallest limit
+  parser.skip(verb == http::verb::head);
+  http::read(socket, buffer, parser);
+  beast::error_code ec;
+  socket.shutdown(tcp::socket::shutdown_both, ec);
+  return to_reply(parser.get());
+}
+
 /// Sends `raw` bytes as they are and reads until the server closes (or 10 s pass).
 inline std::string raw_exchange(unsigned short port, const std::string& raw) {
   asio::io_context ioc;
@@ -128,25 +153,7 @@ class HardeningTest : public ::testing::Test {
 
   HttpReply request(http::verb verb, const std::string& target, const std::string& body = "",
                     std::map<std::string, std::string> headers = {}) {
-    asio::io_context ioc;
-    tcp::socket socket(ioc);
-    socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
-    set_timeout(socket, 60);
-    http::request<http::string_body> req(verb, target, 11);
-    req.set(http::field::host, "127.0.0.1");
-    if (!body.empty()) req.set(http::field::content_type, "application/json");
-    for (const auto& [k, v] : headers) req.set(k, v);
-    req.body() = body;
-    req.prepare_payload();
-    http::write(socket, req);
-    beast::flat_buffer buffer;
-    http::response_parser<http::string_body> parser;
-    parser.body_limit(std::numeric_limits<std::uint64_t>::max());  // not none: Boost 1.74 compares none as the smallest limit
-    parser.skip(verb == http::verb::head);
-    http::read(socket, buffer, parser);
-    beast::error_code ec;
-    socket.shutdown(tcp::socket::shutdown_both, ec);
-    return to_reply(parser.get());
+    return http_request(port_, verb, target, body, std::move(headers), 60);
   }
   HttpReply get(const std::string& target) { return request(http::verb::get, target); }
   std::string submit(const std::string& body) {

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "api/job_registry.h"
+#include "tests/server/hardening_fixture.h"
 #include "engine/io/read_file.h"
 #include "server/embedded_documents.h"
 #include "server/logging.h"
@@ -32,12 +33,13 @@ namespace http = beast::http;
 using tcp = asio::ip::tcp;
 using nlohmann::json;
 using namespace std::chrono_literals;
+using testing_support::catenoid;
+using testing_support::http_request;
+using testing_support::raw_exchange;
+using testing_support::set_timeout;
+using HttpResult = testing_support::HttpReply;
 
 
-const std::string& catenoid() {
-  static const std::string text = read_file(SUBFLOW_SOURCE_DIR "/examples/catenoid.json");
-  return text;
-}
 
 /// The catenoid flowing until cancelled (~8 ms per step at quadrature level 2).
 const std::string& slow_job() {
@@ -51,31 +53,6 @@ const std::string& slow_job() {
     return j.dump();
   }();
   return text;
-}
-
-struct HttpResult {
-  int status = 0;
-  std::map<std::string, std::string> headers;  // lower-case names
-  std::string body;
-  json json_body() const { return json::parse(body); }
-};
-
-void set_timeout(tcp::socket& socket) {
-  timeval tv{20, 0};
-  setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  setsockopt(socket.native_handle(), SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
-}
-
-HttpResult to_result(const http::response<http::string_body>& res) {
-  HttpResult r;
-  r.status = res.result_int();
-  for (const auto& f : res) {
-    std::string name(f.name_string());
-    for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    r.headers[name] = std::string(f.value());
-  }
-  r.body = res.body();
-  return r;
 }
 
 struct SseEvent {
@@ -173,25 +150,7 @@ class ServerTest : public ::testing::Test {
 
   HttpResult request(http::verb verb, const std::string& target, const std::string& body = "",
                      std::map<std::string, std::string> headers = {}) {
-    asio::io_context ioc;
-    tcp::socket socket(ioc);
-    socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port_));
-    set_timeout(socket);
-    http::request<http::string_body> req(verb, target, 11);
-    req.set(http::field::host, "127.0.0.1");
-    if (!body.empty()) req.set(http::field::content_type, "application/json");
-    for (const auto& [k, v] : headers) req.set(k, v);
-    req.body() = body;
-    req.prepare_payload();
-    http::write(socket, req);
-    beast::flat_buffer buffer;
-    http::response_parser<http::string_body> parser;
-    parser.body_limit(std::numeric_limits<std::uint64_t>::max());  // not none: Boost 1.74 compares none as the smallest limit
-    parser.skip(verb == http::verb::head);
-    http::read(socket, buffer, parser);
-    beast::error_code ec;
-    socket.shutdown(tcp::socket::shutdown_both, ec);
-    return to_result(parser.get());
+    return http_request(port_, verb, target, body, headers);
   }
   HttpResult get(const std::string& target, std::map<std::string, std::string> headers = {}) {
     return request(http::verb::get, target, "", std::move(headers));
@@ -422,27 +381,6 @@ TEST_F(ServerTest, BadRequestsGetProblemsAndTheServerKeepsServing) {
   // Still runs jobs.
   const std::string id = submit(catenoid());
   EXPECT_EQ(wait_state(id, "succeeded").at("state"), "succeeded");
-}
-
-/// Writes `bytes` as they are on a fresh connection and returns what came back (until the
-/// server closes or 5 s pass).
-std::string raw_exchange(unsigned short port, const std::string& bytes) {
-  asio::io_context ioc;
-  tcp::socket socket(ioc);
-  socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
-  timeval tv{5, 0};
-  setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  asio::write(socket, asio::buffer(bytes));
-  socket.shutdown(tcp::socket::shutdown_send);
-  std::string out;
-  char buf[4096];
-  for (;;) {
-    beast::error_code ec;
-    const std::size_t n = socket.read_some(asio::buffer(buf), ec);
-    out.append(buf, n);
-    if (ec) break;
-  }
-  return out;
 }
 
 // Issue 14, reproducer 1 over the wire: one request with a non-UTF-8 byte used to abort the
