@@ -18,8 +18,13 @@ option(SUBFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(SUBFLOW_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SUBFLOW_BUILD_BENCH "Build the benchmarks" ON)
 
+option(SUBFLOW_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; implies SUBFLOW_SANITIZE)" OFF)
+
 add_compile_options(-Wall -Wextra)
-if(SUBFLOW_SANITIZE)
+if(SUBFLOW_FUZZ)
+  include(cmake/fuzzing.cmake)
+endif()
+if(SUBFLOW_SANITIZE OR SUBFLOW_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()

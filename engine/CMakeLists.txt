@@ -11,4 +11,14 @@ target_link_libraries(subflow_engine PUBLIC Eigen3::Eigen nlohmann_json::nlohman
 target_compile_definitions(subflow_engine PRIVATE SUBFLOW_VERSION="${PROJECT_VERSION}")
 # GCC's -O2 vectorises only loops of known trip count; the element kernels run over supports of
 # any size. The "cheap" cost model vectorises them without -O3's code growth.
-target_compile_options(subflow_engine PRIVATE -fvect-cost-model=cheap)
+# (A GCC option: clang, the sanitizer and fuzz build's compiler, warns about it.)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(subflow_engine PRIVATE -fvect-cost-model=cheap)
+elseif(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # The Willmore kernel's lambdas pass 256-bit vectors within a target_clones function: GCC
+  # inlines them into each clone, clang 14 compiles them once for the baseline and refuses the
+  # call from the x86-64-v3 clone ("AVX vector return ... changes the ABI", an error). With AVX
+  # for this file both agree; only the baseline clone then needs AVX, which any machine
+  # running the sanitizer and fuzz builds has (the v3 clone is the one that runs there).
+  set_source_files_properties(flow/willmore_element.cpp PROPERTIES COMPILE_OPTIONS -mavx)
+endif()
