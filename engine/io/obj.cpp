@@ -142,8 +142,9 @@ ControlMesh read_obj(std::string_view text, const std::string& pointer) {
           throw InvalidInputError(pointer, at_line(line_no) + "vertex index 0 is invalid; OBJ indices start at 1");
         }
         if (idx < 0) {
-          // Relative: -1 is the last vertex defined before this line.
-          if (-idx > defined) {
+          // Relative: -1 is the last vertex defined before this line. (Compared as
+          // idx < -defined: -idx overflows for the most negative long long.)
+          if (idx < -defined) {
             throw InvalidInputError(pointer, at_line(line_no) + "relative vertex index " + std::to_string(idx) +
                                                  " is out of range; " + std::to_string(defined) +
                                                  " vertices are defined before this line");
