@@ -109,3 +109,8 @@ else()
                    --web-root ${PROJECT_SOURCE_DIR}/web/dist --out ${PROJECT_BINARY_DIR}/test-output/web-e2e)
   set_tests_properties(web.e2e PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE ENVIRONMENT "CHROMIUM=${CHROMIUM_PROGRAM}")
 endif()
+
+# libFuzzer targets (SUBFLOW_FUZZ, a clang sanitizer build; run them with scripts/fuzz).
+if(SUBFLOW_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,105 @@
+#include "tests/fuzz/loopback_client.h"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+
+namespace subflow::fuzz {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// The socket, closed when it goes out of scope.
+class Socket {
+ public:
+  explicit Socket(int fd) : fd_(fd) {}
+  ~Socket() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  Socket(const Socket&) = delete;
+  Socket& operator=(const Socket&) = delete;
+  int fd() const { return fd_; }
+
+ private:
+  int fd_;
+};
+
+int connect_loopback(unsigned short port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return -1;
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(port);
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  // Blocking connect: on loopback it completes at once or is refused.
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+  return fd;
+}
+
+int milliseconds_until(Clock::time_point t) {
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(t - Clock::now()).count();
+  return left < 0 ? 0 : static_cast<int>(left);
+}
+
+}  // namespace
+
+std::optional<std::string> exchange(unsigned short port, std::string_view request, ExchangeLimits limits) {
+  Socket socket(connect_loopback(port));
+  if (socket.fd() < 0) return std::nullopt;
+  const Clock::time_point end = Clock::now() + limits.total;
+  std::string received;
+  std::size_t sent = 0;
+  bool write_open = true;
+  const auto close_write = [&] {
+    ::shutdown(socket.fd(), SHUT_WR);
+    write_open = false;
+  };
+  if (request.empty()) close_write();
+
+  Clock::time_point quiet_end = Clock::now() + limits.quiet;
+  while (Clock::now() < end) {
+    pollfd p{socket.fd(), static_cast<short>(POLLIN | (write_open ? POLLOUT : 0)), 0};
+    // While writing, only the total limit applies: a server reading a large body slowly is
+    // not quiet. Once the request is out, silence ends the exchange.
+    const int wait = milliseconds_until(write_open ? end : std::min(end, quiet_end));
+    if (::poll(&p, 1, wait) <= 0) break;
+    if (p.revents & POLLIN) {
+      char buffer[16384];
+      const ssize_t n = ::recv(socket.fd(), buffer, sizeof buffer, 0);
+      if (n == 0) break;                                    // the server closed
+      if (n < 0 && errno != EAGAIN && errno != EINTR) break;  // reset
+      if (n > 0) received.append(buffer, static_cast<std::size_t>(n));
+      quiet_end = Clock::now() + limits.quiet;
+    } else if (p.revents & (POLLERR | POLLHUP)) {
+      break;
+    }
+    if (write_open && (p.revents & POLLOUT)) {
+      const ssize_t n = ::send(socket.fd(), request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
+      if (n > 0) sent += static_cast<std::size_t>(n);
+      // The server may answer and close before taking it all (413, a parse error): done.
+      if (sent == request.size() || (n < 0 && errno != EAGAIN && errno != EINTR)) {
+        close_write();
+        quiet_end = Clock::now() + limits.quiet;
+      }
+    }
+  }
+  return received;
+}
+
+bool answers_healthz(unsigned short port) {
+  using namespace std::chrono_literals;
+  // Generous limits: the machine may be busy (sanitizers, other fuzzers, a running job).
+  const auto reply = exchange(port, "GET /healthz HTTP/1.1\r\nHost: fuzz\r\nConnection: close\r\n\r\n", {3000ms, 5000ms});
+  return reply && reply->starts_with("HTTP/1.1 200 ");
+}
+
+}  // namespace subflow::fuzz
