@@ -126,7 +126,7 @@ check(runtimePackages.includes('curl'), 'curl, which the HEALTHCHECK runs, is in
 // scripts/setup is the one list of what building Subflow needs.
 const setupList = (/debian_packages=\(([\s\S]*?)\n\)/.exec(read('scripts/setup'))?.[1] ?? '')
   .split('\n').map((l) => l.replace(/#.*/, '')).join(' ').split(/\s+/).filter(Boolean);
-const testOnly = ['libgtest-dev', 'libgmock-dev', 'libbenchmark-dev', 'libosd-dev'];  // with tests and benchmarks off
+const testOnly = ['libgtest-dev', 'libgmock-dev', 'libbenchmark-dev', 'libosd-dev', 'libclang-rt-14-dev'];  // with tests and benchmarks off; clang's sanitizer and fuzzer runtimes
 check(setupList.length > 0, `scripts/setup lists ${setupList.length} Debian packages`);
 for (const p of buildPackages) check(setupList.includes(p), `build stage package ${p} is in scripts/setup`);
 for (const p of setupList.filter((p) => p.endsWith('-dev') && !testOnly.includes(p)))
