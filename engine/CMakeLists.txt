@@ -17,8 +17,11 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 elseif(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   # The Willmore kernel's lambdas pass 256-bit vectors within a target_clones function: GCC
   # inlines them into each clone, clang 14 compiles them once for the baseline and refuses the
-  # call from the x86-64-v3 clone ("AVX vector return ... changes the ABI", an error). With AVX
-  # for this file both agree; only the baseline clone then needs AVX, which any machine
-  # running the sanitizer and fuzz builds has (the v3 clone is the one that runs there).
-  set_source_files_properties(flow/willmore_element.cpp PROPERTIES COMPILE_OPTIONS -mavx)
+  # call from the x86-64-v3 clone ("AVX vector return ... changes the ABI", an error). With
+  # only -mavx it compiles but the v3 clone computes wrong sums (WillmoreElementMatrices
+  # tests: errors of 4-14, at -O0 too; clang 14's target_clones("arch=x86-64-v3") is known to
+  # be broken, llvm/llvm-project#55830); with the whole file for x86-64-v3 it is right. So the
+  # baseline clone needs x86-64-v3 as well: fine for the machines running the sanitizer and
+  # fuzz builds (any x86-64 with AVX2 and FMA; the v3 clone is the one that runs there).
+  set_source_files_properties(flow/willmore_element.cpp PROPERTIES COMPILE_OPTIONS -march=x86-64-v3)
 endif()

@@ -249,7 +249,10 @@ async function checkBinary() {
   const needed = [...run('readelf', ['-d', binary]).stdout.matchAll(/\(NEEDED\)\s+Shared library: \[(.+)\]/g)].map((m) => m[1]);
   const where = Object.fromEntries([...run('ldd', [binary]).stdout.matchAll(/^\s*(\S+) => (\S+)/gm)].map((m) => [m[1], m[2]]));
   check(needed.length > 0, `${binary} links ${needed.join(' ')}`);
-  if (needed.some((lib) => /^lib(asan|ubsan|tsan)\./.test(lib))) {
+  // GCC links the sanitizer runtimes as shared libraries, clang (scripts/build --sanitize)
+  // statically; its ASan runtime then exports __asan_init.
+  const asanStatic = /\s__asan_init$/m.test(run('readelf', ['--dyn-syms', '-W', binary]).stdout);
+  if (asanStatic || needed.some((lib) => /^lib(asan|ubsan|tsan)\./.test(lib))) {
     // scripts/test --sanitize: its libraries are not the image's (a Release build); only the
     // server settings are checked.
     note(`${binary} is a sanitizer build: its libraries are not compared with the runtime stage`);

@@ -19,11 +19,9 @@ function(subflow_fuzz_target name)
 endfunction()
 
 set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
-set(crashes ${CMAKE_CURRENT_SOURCE_DIR}/crashes)
 
 subflow_fuzz_target(fuzz_job SOURCES fuzz_job.cpp LIBRARIES subflow_api
-                    SEEDS ${corpus}/job ${crashes}/job ${PROJECT_SOURCE_DIR}/tests/conformance/cases)
-subflow_fuzz_target(fuzz_obj SOURCES fuzz_obj.cpp LIBRARIES subflow_engine
-                    SEEDS ${corpus}/obj ${crashes}/obj)
+                    SEEDS ${corpus}/job ${PROJECT_SOURCE_DIR}/tests/conformance/cases ${PROJECT_SOURCE_DIR}/examples)
+subflow_fuzz_target(fuzz_obj SOURCES fuzz_obj.cpp LIBRARIES subflow_engine SEEDS ${corpus}/obj)
 subflow_fuzz_target(fuzz_http SOURCES fuzz_http.cpp loopback_client.cpp LIBRARIES subflow_server
-                    SEEDS ${corpus}/http ${crashes}/http)
+                    SEEDS ${corpus}/http)
