@@ -15,11 +15,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -51,7 +54,7 @@ subflow::ServerConfig fuzz_config(const std::filesystem::path& web_root) {
   c.port = 0;
   c.workers = 1;             // a valid job in an input runs, but one at a time,
   c.queue_capacity = 1;      // and the next ones get 503 queue-full
-  c.job_time_limit = 1s;     // and none runs long
+  c.job_time_limit = 5s;     // and none runs long (the start job takes ~1 s under ASan)
   // result_ttl stays at its hour: the start job (below) must keep its result.
   c.max_body_bytes = 64 * 1024;
   c.shutdown_grace = 0s;
@@ -91,7 +94,9 @@ std::string run_finished_job(unsigned short port) {
   for (int attempt = 0; attempt < 600; ++attempt) {
     const std::string status = exchange(port, get, {5000ms, 10000ms}).value_or("");
     if (status.find("\"state\":\"succeeded\"") != std::string::npos) return id;
-    if (status.find("\"state\":\"failed\"") != std::string::npos) fail("the start job failed", status);
+    if (status.find("\"state\":\"failed\"") != std::string::npos ||
+        status.find("\"state\":\"cancelled\"") != std::string::npos)
+      fail("the start job did not succeed", status);
     std::this_thread::sleep_for(50ms);
   }
   fail("the start job did not finish in 30 s", "");
@@ -134,6 +139,15 @@ std::string with_job_id(std::string_view input, const std::string& id) {
   return out.append(input);
 }
 
+/// Aborts unless GET /healthz on a fresh connection answers 200 within a few seconds (generous:
+/// the machine may be busy with the sanitizers, other processes, a running job).
+void check_healthz(unsigned short port, std::string_view after) {
+  const auto reply = subflow::fuzz::exchange(port, "GET /healthz HTTP/1.1\r\nHost: fuzz\r\nConnection: close\r\n\r\n",
+                                             {3000ms, 5000ms});
+  if (!reply) fail("GET /healthz: no connection", std::strerror(errno));
+  if (!reply->starts_with("HTTP/1.1 200 ")) fail("the server no longer answers GET /healthz; the input's reply was", after);
+}
+
 /// Whether a status line of `reply` (several when requests were pipelined) says 500.
 bool has_internal_error(std::string_view reply) {
   for (std::size_t at = 0; (at = reply.find("HTTP/1.", at)) != std::string_view::npos; ++at)
@@ -152,8 +166,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const FuzzServer& s = fuzz_server();
   const std::string request = with_job_id({reinterpret_cast<const char*>(data), size}, s.job_id);
   const auto reply = subflow::fuzz::exchange(s.port, request);
-  if (!reply) fail("the server refused a connection", "");
+  if (!reply) fail("no connection", std::strerror(errno));
   if (has_internal_error(*reply)) fail("a request got 500 (an exception escaped a route handler)", *reply);
-  if (!subflow::fuzz::answers_healthz(s.port)) fail("the server no longer answers GET /healthz", *reply);
+  check_healthz(s.port, *reply);
   return 0;
 }

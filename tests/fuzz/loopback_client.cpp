@@ -7,7 +7,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <cstdint>
 
 namespace subflow::fuzz {
 namespace {
@@ -36,9 +38,23 @@ int connect_loopback(unsigned short port) {
   address.sin_family = AF_INET;
   address.sin_port = htons(port);
   address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  // At a few hundred connections a second, those in TIME_WAIT (a minute, at the server's end
+  // when it closes first) would soon hold all 28k ephemeral ports of one address pair, and
+  // connect() would fail with EADDRNOTAVAIL. So each connection comes from the next of 65534
+  // loopback addresses (127.1.0.1 ...: all of 127/8 is loopback), and closes with a reset
+  // where it can, which leaves no TIME_WAIT at all.
+  static std::atomic<std::uint32_t> next_source{0};
+  sockaddr_in source{};
+  source.sin_family = AF_INET;
+  source.sin_addr.s_addr = htonl(0x7F010000u | (next_source++ % 0xFFFEu + 1));
+  ::bind(fd, reinterpret_cast<const sockaddr*>(&source), sizeof source);  // if it fails: 127.0.0.1
+  const linger reset_on_close{1, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_LINGER, &reset_on_close, sizeof reset_on_close);
   // Blocking connect: on loopback it completes at once or is refused.
   if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    const int error = errno;
     ::close(fd);
+    errno = error;
     return -1;
   }
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
@@ -95,11 +111,5 @@ std::optional<std::string> exchange(unsigned short port, std::string_view reques
   return received;
 }
 
-bool answers_healthz(unsigned short port) {
-  using namespace std::chrono_literals;
-  // Generous limits: the machine may be busy (sanitizers, other fuzzers, a running job).
-  const auto reply = exchange(port, "GET /healthz HTTP/1.1\r\nHost: fuzz\r\nConnection: close\r\n\r\n", {3000ms, 5000ms});
-  return reply && reply->starts_with("HTTP/1.1 200 ");
-}
 
 }  // namespace subflow::fuzz

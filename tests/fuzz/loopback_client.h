@@ -15,13 +15,11 @@ struct ExchangeLimits {
   std::chrono::milliseconds total{300};  // and in any case after this long
 };
 
-/// Connects to 127.0.0.1:`port`, writes `request` (as much of it as the server accepts in
+/// Connects to 127.0.0.1:`port` (from a loopback address that changes with every call), writes `request` (as much of it as the server accepts in
 /// time), shuts the write side down (the end of the request stream for the server) and reads
-/// until the server closes, resets, or a limit passes. Returns the bytes received, or nullopt
-/// if the connection could not be made.
+/// until the server closes, resets, or a limit passes, then closes with a reset (no TIME_WAIT
+/// left behind). Returns the bytes received, or nullopt if the connection could not be made
+/// (errno says why).
 std::optional<std::string> exchange(unsigned short port, std::string_view request, ExchangeLimits limits = {});
-
-/// Whether GET /healthz on a fresh connection answers 200 within a few seconds.
-bool answers_healthz(unsigned short port);
 
 }  // namespace subflow::fuzz
