@@ -40,13 +40,15 @@ int connect_loopback(unsigned short port) {
   address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   // At a few hundred connections a second, those in TIME_WAIT (a minute, at the server's end
   // when it closes first) would soon hold all 28k ephemeral ports of one address pair, and
-  // connect() would fail with EADDRNOTAVAIL. So each connection comes from the next of 65534
-  // loopback addresses (127.1.0.1 ...: all of 127/8 is loopback), and closes with a reset
-  // where it can, which leaves no TIME_WAIT at all.
+  // connect() would fail with EADDRNOTAVAIL. So each connection comes from the next of the 16M
+  // loopback addresses (127.0.0.2 ...: all of 127/8 is loopback; 65k were used up within a
+  // minute at ~1000 connections a second), and closes with a reset where it can, which leaves
+  // no TIME_WAIT at all.
+  constexpr std::uint32_t kFirst = 0x7F000002u, kLast = 0x7FFFFFFEu;  // 127.0.0.2 .. 127.255.255.254
   static std::atomic<std::uint32_t> next_source{0};
   sockaddr_in source{};
   source.sin_family = AF_INET;
-  source.sin_addr.s_addr = htonl(0x7F010000u | (next_source++ % 0xFFFEu + 1));
+  source.sin_addr.s_addr = htonl(kFirst + next_source++ % (kLast - kFirst + 1));
   ::bind(fd, reinterpret_cast<const sockaddr*>(&source), sizeof source);  // if it fails: 127.0.0.1
   const linger reset_on_close{1, 0};
   ::setsockopt(fd, SOL_SOCKET, SO_LINGER, &reset_on_close, sizeof reset_on_close);
