@@ -52,12 +52,22 @@ int connect_loopback(unsigned short port) {
   ::bind(fd, reinterpret_cast<const sockaddr*>(&source), sizeof source);  // if it fails: 127.0.0.1
   const linger reset_on_close{1, 0};
   ::setsockopt(fd, SOL_SOCKET, SO_LINGER, &reset_on_close, sizeof reset_on_close);
-  // Blocking connect: on loopback it completes at once or is refused.
+  // Blocking connect: on loopback it completes at once or is refused, unless a signal
+  // (libFuzzer's SIGALRM watchdog, each second) interrupts it; it then goes on by itself.
   if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
-    const int error = errno;
-    ::close(fd);
-    errno = error;
-    return -1;
+    int error = errno;
+    if (error == EINTR) {
+      pollfd p{fd, POLLOUT, 0};
+      while (::poll(&p, 1, 5000) < 0 && errno == EINTR) {
+      }
+      socklen_t size = sizeof error;
+      if (!(p.revents & POLLOUT) || ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &error, &size) != 0) error = ETIMEDOUT;
+    }
+    if (error != 0) {
+      ::close(fd);
+      errno = error;
+      return -1;
+    }
   }
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
   return fd;
@@ -89,7 +99,9 @@ std::optional<std::string> exchange(unsigned short port, std::string_view reques
     // While writing, only the total limit applies: a server reading a large body slowly is
     // not quiet. Once the request is out, silence ends the exchange.
     const int wait = milliseconds_until(write_open ? end : std::min(end, quiet_end));
-    if (::poll(&p, 1, wait) <= 0) break;
+    const int ready = ::poll(&p, 1, wait);
+    if (ready < 0 && errno == EINTR) continue;  // the watchdog's SIGALRM, not the server
+    if (ready <= 0) break;
     if (p.revents & POLLIN) {
       char buffer[16384];
       const ssize_t n = ::recv(socket.fd(), buffer, sizeof buffer, 0);
