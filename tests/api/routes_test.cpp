@@ -221,7 +221,7 @@ TEST(Routes, OperationsEndpoints) {
 // request must get a parseable problem that names the byte instead.
 TEST(Routes, BytesThatAreNotUtf8AreEscapedInProblemsNotThrown) {
   Service s;
-  const std::string utf16 = std::string("\xff\xfe{\0\"\0m\0\"\0:\0{\0}\0}\0", 20);  // a UTF-16LE body with BOM
+  const std::string utf16 = std::string("\xff\xfe{\0\"\0m\0\"\0:\0{\0}\0}\0", 18);  // a UTF-16LE body with BOM
   for (const std::string& body : {std::string("{\"name\":\"\xff\"}"), std::string("{\"name\":1}\xc3\xa9"),
                                   std::string("\xc3\xa9"), std::string("{\"n\xc0\xafme\":2}"), utf16}) {
     const Response r = s.call("POST", "/v1/jobs", body);
