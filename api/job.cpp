@@ -270,9 +270,11 @@ class JobReader {
   void check_object(const json& v, const std::string& pointer, const std::string& pattern) {
     if (!v.is_object()) invalid(pointer, "must be an object, got " + got(v));
     const std::vector<std::string>& allowed = job_object_fields().at(pattern);
-    for (const auto& [key, value] : v.items())
+    for (const auto& item : v.items()) {
+      const std::string& key = item.key();  // not a structured binding: clang 14 cannot capture those
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
         attempt([&] { invalid(child(pointer, key), unknown_field_detail(key, pointer, allowed)); });
+    }
   }
 
   void defer(std::string pointer, std::string detail) {
