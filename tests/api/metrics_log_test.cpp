@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <thread>
+#include "tests/sanitizers.h"
 
 namespace subflow {
 namespace {
@@ -115,7 +116,9 @@ TEST(MetricsLog, TwoHundredThousandRowsHoldAtMostTheBudgetInMemoryAndReadBackWho
     // The process grew by about the budget, not by the 22.4 MB the rows take (the spill file's
     // pages are the kernel's page cache, not this process's memory).
     const std::size_t rss_growth = rss_bytes() - std::min(rss_bytes(), rss_before);
-    EXPECT_LT(rss_growth, budget + (4u << 20));
+    if (!testing_support::kAddressSanitizer) {
+      EXPECT_LT(rss_growth, budget + (4u << 20));
+    }
     EXPECT_EQ(log.size(), static_cast<std::size_t>(n));
     const std::size_t in_memory = log.size() - log.spilled_bytes() / sizeof(MetricsRecord);
     EXPECT_LE(in_memory, log.memory_rows_limit());

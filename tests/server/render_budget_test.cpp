@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tests/server/hardening_fixture.h"
+#include "tests/sanitizers.h"
 
 namespace subflow {
 namespace {
@@ -60,6 +61,7 @@ std::size_t status_bytes(pid_t pid, const std::string& key) {
 }
 
 TEST_F(HardeningTest, MemoryStaysWithinTheRenderBudgetAcrossJobsAndFormats) {
+  SKIP_MEMORY_MEASUREMENT_UNDER_ASAN();
   // The server runs in a child process, so that its resident memory is not mixed with the
   // client's (which holds every body it reads).
   const int level = env_level("SUBFLOW_TEST_RENDER_LEVEL", 4);  // 5 or 6 for a measurement

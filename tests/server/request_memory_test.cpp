@@ -15,6 +15,7 @@
 #include "server/embedded_documents.h"
 #include "server/http_server.h"
 #include "server/logging.h"
+#include "tests/sanitizers.h"
 
 namespace subflow {
 namespace {
@@ -74,6 +75,7 @@ class RequestMemoryTest : public ::testing::Test {
 };
 
 TEST_F(RequestMemoryTest, DeeplyNestedDocumentsAreRefusedInLittleMemory) {
+  SKIP_MEMORY_MEASUREMENT_UNDER_ASAN();
   if (proc_status_kb("VmHWM") < 0) GTEST_SKIP() << "no /proc/self/status";
   // 10⁵ levels of '[' (100 kB): 370 MB at 2·10⁴ levels and bad_alloc at 10⁵ before the limit.
   const double brackets = peak_growth_mb(std::string(100000, '['), 400);
@@ -91,6 +93,7 @@ TEST_F(RequestMemoryTest, DeeplyNestedDocumentsAreRefusedInLittleMemory) {
 }
 
 TEST_F(RequestMemoryTest, AMeshAboveTheLimitIsRefusedBeforeItIsBuilt) {
+  SKIP_MEMORY_MEASUREMENT_UNDER_ASAN();
   if (proc_status_kb("VmHWM") < 0) GTEST_SKIP() << "no /proc/self/status";
   // 16 MB of vertex coordinates (under the body limit): 1.6 million vertices, 8x the limit.
   std::string body = "{\"mesh\":{\"faces\":[],\"vertices\":[";

@@ -15,6 +15,7 @@
 #include "engine/flow/flow_run.h"
 #include "engine/mesh/build_topology.h"
 #include "tests/corpus/corpus.h"
+#include "tests/sanitizers.h"
 
 namespace subflow {
 namespace {
@@ -73,6 +74,7 @@ struct Case {
 };
 
 TEST(FlowMemory, EstimateBoundsTheMeasuredPeakWithinTwice) {
+  SKIP_MEMORY_MEASUREMENT_UNDER_ASAN();
   const std::vector<Case> cases = {
       {"400 quads, Willmore, k = 4", bent_sheet(20), FlowType::Willmore, 4},
       {"400 quads, Willmore, k = 2", bent_sheet(20), FlowType::Willmore, 2},
