@@ -10,13 +10,13 @@ using namespace testing_support;
 
 TEST_F(HardeningTest, DuringTheGraceReadsAreServedAndFinishedResultsDownload) {
   ServerConfig c = base_config();
-  c.shutdown_grace = 5s;
+  c.shutdown_grace = 8s;  // room for the quick job under the sanitizers too
   start(c);
   const std::string slow = submit(catenoid_job(0, "slow"));
   ASSERT_EQ(wait_state(slow, "running").at("state"), "running");
-  const std::string quick = submit(catenoid_job(60, "quick"));  // ~0.5 s
+  const std::string quick = submit(catenoid_job(20, "quick"));  // ~0.2 s (seconds under ASan)
   ASSERT_EQ(wait_state(quick, "running").at("state"), "running");
-  std::thread stopper([&] { server_->stop(); });
+  std::jthread stopper([&] { server_->stop(); });  // joined even if a request below throws
   std::this_thread::sleep_for(200ms);
   const HttpReply post = request(http::verb::post, "/v1/jobs", catenoid_job(2));
   EXPECT_EQ(post.status, 503);
@@ -32,7 +32,6 @@ TEST_F(HardeningTest, DuringTheGraceReadsAreServedAndFinishedResultsDownload) {
   const std::string events = raw_exchange(port_, "GET /v1/jobs/" + slow + "/events HTTP/1.0\r\n\r\n");
   EXPECT_NE(events.find("event: done"), std::string::npos);
   EXPECT_NE(events.find("cancelled"), std::string::npos);
-  stopper.join();
 }
 
 }  // namespace
