@@ -16,6 +16,11 @@ TEST_F(HardeningTest, DuringTheGraceReadsAreServedAndFinishedResultsDownload) {
   ASSERT_EQ(wait_state(slow, "running").at("state"), "running");
   const std::string quick = submit(catenoid_job(20, "quick"));  // ~0.2 s (seconds under ASan)
   ASSERT_EQ(wait_state(quick, "running").at("state"), "running");
+  // Stop only once the quick job is past its basis-table build (seconds under the sanitizers,
+  // while the slow job builds the same table), so its remaining steps fit in the grace.
+  for (auto until = std::chrono::steady_clock::now() + 30s;
+       get("/v1/jobs/" + quick).json_body().at("progress").at("step").get<int>() < 1 && std::chrono::steady_clock::now() < until;)
+    std::this_thread::sleep_for(10ms);
   std::jthread stopper([&] { server_->stop(); });  // joined even if a request below throws
   std::this_thread::sleep_for(200ms);
   const HttpReply post = request(http::verb::post, "/v1/jobs", catenoid_job(2));
