@@ -4,7 +4,7 @@ info:
   version: "1"
   summary: Freeform surface design with geometric PDEs on hybrid triangle/quad subdivision surfaces.
   description: |
-    The service contract of ../shared/spec/API.md. Jobs are long-running resources (202 Accepted +
+    Subflow's HTTP service contract. Jobs are long-running resources (202 Accepted +
     Location); every error is RFC 9457 problem+json with a stable `type` per failure kind and, for
     request fields, a JSON `pointer`; live progress is Server-Sent Events with `Last-Event-ID`
     resume; results are glTF 2.0 or OBJ.
